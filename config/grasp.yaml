@@ -1,0 +1,8 @@
+# cell-grasp configuration. Every key can be overridden by a CELL_<KEY> environment variable
+# or a --<key> flag (see `cell-grasp --help`); an unknown key stops the service (exit code 2).
+grpc_address: 127.0.0.1:50053
+metrics_address: 127.0.0.1:9103
+log_level: info
+log_format: text
+shutdown_deadline_s: 5
+motion_address: 127.0.0.1:50054

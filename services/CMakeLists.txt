@@ -1,0 +1,7 @@
+add_subdirectory(common)
+add_subdirectory(supervisor)
+add_subdirectory(perception)
+add_subdirectory(grasp)
+add_subdirectory(motion)
+add_subdirectory(calibration)
+add_subdirectory(gateway)

@@ -1,0 +1,12 @@
+# A project whose core library reaches gRPC through a dependency: configuring it must fail.
+cmake_minimum_required(VERSION 3.25)
+project(bad_core LANGUAGES CXX)
+include(${CELL_SOURCE_DIR}/cmake/CellHelpers.cmake)
+add_library(fake_grpc INTERFACE)
+add_library(gRPC::grpc++ ALIAS fake_grpc)
+add_library(middle INTERFACE)
+target_link_libraries(middle INTERFACE gRPC::grpc++)
+file(WRITE ${CMAKE_BINARY_DIR}/x.cc "int x() { return 1; }\n")
+cell_cc_library(NAME good_core CORE SRCS ${CMAKE_BINARY_DIR}/x.cc)
+cell_cc_library(NAME bad_core CORE SRCS ${CMAKE_BINARY_DIR}/x.cc DEPS middle)
+cell_check_core_dependencies()

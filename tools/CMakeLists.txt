@@ -1,0 +1,2 @@
+add_subdirectory(cellctl)
+add_subdirectory(cell-bench)

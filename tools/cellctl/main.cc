@@ -1,0 +1,113 @@
+// cellctl: the cell's command-line client.
+//   cellctl health ADDRESS      exit 0 SERVING, 1 NOT_SERVING, 3 unreachable (docker HEALTHCHECK)
+//   cellctl status              health and identity of every service
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "CLI/CLI.hpp"
+#include "nlohmann/json.hpp"
+#include "services/common/core/config.h"
+#include "tools/cellctl/health.h"
+#include "tools/cellctl/services.h"
+
+namespace cell::cellctl {
+namespace {
+
+int RunHealth(const std::string& address, int timeout_ms) {
+  const ServiceReport r = Probe(address, std::chrono::milliseconds(timeout_ms));
+  std::cout << address << " " << HealthName(r.health);
+  if (!r.detail.empty()) std::cout << " (" << r.detail << ")";
+  std::cout << "\n";
+  switch (r.health) {
+    case Health::kServing: return 0;
+    case Health::kNotServing: return 1;
+    case Health::kUnreachable: return 3;
+  }
+  return 3;
+}
+
+int RunStatus(const std::vector<std::string>& overrides, int timeout_ms, bool json) {
+  std::vector<ServiceAddress> services = DefaultServices();
+  for (const std::string& o : overrides) {
+    const size_t eq = o.find('=');
+    const std::string id = o.substr(0, eq);
+    bool found = false;
+    for (auto& s : services) {
+      if (eq != std::string::npos && s.id == id) {
+        s.address = o.substr(eq + 1);
+        found = true;
+      }
+    }
+    if (!found || !common::ValidateAddress(o.substr(eq + 1)).ok()) {
+      std::cerr << "cellctl: --service '" << o
+                << "' is not ID=HOST:PORT with ID one of robot-sim, calibration, motion, "
+                   "perception, grasp, supervisor, gateway\n";
+      return 2;
+    }
+  }
+  int exit_code = 0;
+  nlohmann::json out = nlohmann::json::array();
+  if (!json) {
+    std::printf("%-12s %-22s %-12s %8s %10s  %s\n", "SERVICE", "ADDRESS", "HEALTH", "PID",
+                "UPTIME_S", "METRICS");
+  }
+  for (const auto& s : services) {
+    const ServiceReport r = Probe(s.address, std::chrono::milliseconds(timeout_ms));
+    if (r.health != Health::kServing) exit_code = 1;
+    if (json) {
+      out.push_back({{"service", s.id}, {"address", s.address},
+                     {"health", HealthName(r.health)}, {"pid", r.pid},
+                     {"uptime_s", r.uptime_s}, {"metrics_address", r.metrics_address},
+                     {"detail", r.detail}});
+    } else {
+      std::printf("%-12s %-22s %-12s %8ld %10.1f  %s\n", s.id.c_str(), s.address.c_str(),
+                  HealthName(r.health), r.pid, r.uptime_s,
+                  r.metrics_address.empty() ? "-" : r.metrics_address.c_str());
+    }
+  }
+  if (json) std::cout << out.dump(2) << "\n";
+  return exit_code;
+}
+
+}  // namespace
+}  // namespace cell::cellctl
+
+int main(int argc, char** argv) {
+  CLI::App app("cellctl: command-line client of the robot cell", "cellctl");
+  app.require_subcommand(1);
+  int timeout_ms = 2000;
+
+  std::string address;
+  CLI::App* health = app.add_subcommand(
+      "health", "health of one service: exit 0 SERVING, 1 NOT_SERVING, 3 unreachable");
+  health->add_option("address", address, "host:port of the service")->required();
+  health->add_option("--timeout-ms", timeout_ms, "deadline of the call")->capture_default_str();
+
+  std::vector<std::string> overrides;
+  bool json = false;
+  CLI::App* status = app.add_subcommand(
+      "status", "health, pid, uptime and metrics address of every service; exit 0 if all SERVING");
+  status->add_option("--service", overrides,
+                     "ID=HOST:PORT, where a service is not at its default port (repeatable)");
+  status->add_option("--timeout-ms", timeout_ms, "deadline of each call")->capture_default_str();
+  status->add_flag("--json", json, "print JSON instead of a table");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (timeout_ms <= 0) {
+    std::cerr << "cellctl: --timeout-ms " << timeout_ms << " must be > 0\n";
+    return 2;
+  }
+  if (health->parsed()) {
+    if (!cell::common::ValidateAddress(address).ok()) {
+      std::cerr << "cellctl: address '" << address << "' is not host:port\n";
+      return 2;
+    }
+    return cell::cellctl::RunHealth(address, timeout_ms);
+  }
+  return cell::cellctl::RunStatus(overrides, timeout_ms, json);
+}
