@@ -12,6 +12,6 @@ int main(int argc, char** argv) {
        .default_grpc_port = 50060,
        .default_metrics_port = 9107,
        .add_options = {},
-       .create = cell::common::CreateNotBuiltYet<cell::robot::v1::Robot,
-                                                 cell::sim::v1::SimControl>()});
+       .create =
+           cell::common::CreateNotBuiltYet<cell::robot::v1::Robot, cell::sim::v1::SimControl>()});
 }

@@ -9,10 +9,10 @@ namespace {
 
 // Suites of bench.md that later issues build; asking for one says so instead of measuring a stub.
 const std::map<std::string, std::string> kPlanned = {
-    {"sim", "the robot simulator (issue 3)"},        {"mbm", "motion planning (issue 4)"},
-    {"motion", "motion planning (issue 4)"},         {"pose", "perception (issue 5)"},
-    {"perception", "perception (issue 5)"},          {"grasp", "grasp planning (issue 6)"},
-    {"cycle", "the cell supervisor (issue 7)"},      {"calibration", "calibration (issue 8)"}};
+    {"sim", "the robot simulator (issue 3)"},   {"mbm", "motion planning (issue 4)"},
+    {"motion", "motion planning (issue 4)"},    {"pose", "perception (issue 5)"},
+    {"perception", "perception (issue 5)"},     {"grasp", "grasp planning (issue 6)"},
+    {"cycle", "the cell supervisor (issue 7)"}, {"calibration", "calibration (issue 8)"}};
 
 }  // namespace
 

@@ -18,8 +18,8 @@ struct RpcOptions {
 
 int RunRpc(const RpcOptions& o, const CommonOptions&, Report& report) {
   if (o.calls < 1 || o.warmup < 0) {
-    std::fprintf(stderr, "cell-bench rpc: --calls %ld must be >= 1, --warmup %ld >= 0\n",
-                 o.calls, o.warmup);
+    std::fprintf(stderr, "cell-bench rpc: --calls %ld must be >= 1, --warmup %ld >= 0\n", o.calls,
+                 o.warmup);
     return 2;
   }
   (void)common::SetupLogging("cell-bench", "warn", "text");

@@ -8,9 +8,12 @@ namespace cell::cellctl {
 
 const char* HealthName(Health health) {
   switch (health) {
-    case Health::kServing: return "SERVING";
-    case Health::kNotServing: return "NOT_SERVING";
-    case Health::kUnreachable: return "UNREACHABLE";
+    case Health::kServing:
+      return "SERVING";
+    case Health::kNotServing:
+      return "NOT_SERVING";
+    case Health::kUnreachable:
+      return "UNREACHABLE";
   }
   return "?";
 }

@@ -20,9 +20,12 @@ int RunHealth(const std::string& address, int timeout_ms) {
   if (!r.detail.empty()) std::cout << " (" << r.detail << ")";
   std::cout << "\n";
   switch (r.health) {
-    case Health::kServing: return 0;
-    case Health::kNotServing: return 1;
-    case Health::kUnreachable: return 3;
+    case Health::kServing:
+      return 0;
+    case Health::kNotServing:
+      return 1;
+    case Health::kUnreachable:
+      return 3;
   }
   return 3;
 }
@@ -56,9 +59,12 @@ int RunStatus(const std::vector<std::string>& overrides, int timeout_ms, bool js
     const ServiceReport r = Probe(s.address, std::chrono::milliseconds(timeout_ms));
     if (r.health != Health::kServing) exit_code = 1;
     if (json) {
-      out.push_back({{"service", s.id}, {"address", s.address},
-                     {"health", HealthName(r.health)}, {"pid", r.pid},
-                     {"uptime_s", r.uptime_s}, {"metrics_address", r.metrics_address},
+      out.push_back({{"service", s.id},
+                     {"address", s.address},
+                     {"health", HealthName(r.health)},
+                     {"pid", r.pid},
+                     {"uptime_s", r.uptime_s},
+                     {"metrics_address", r.metrics_address},
                      {"detail", r.detail}});
     } else {
       std::printf("%-12s %-22s %-12s %8ld %10.1f  %s\n", s.id.c_str(), s.address.c_str(),

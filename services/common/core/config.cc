@@ -111,8 +111,8 @@ OptionSpec Spec(std::string key, OptionType type, std::string default_value, std
 
 ConfigSchema& ConfigSchema::String(std::string key, std::string default_value, std::string help,
                                    bool allow_empty) {
-  OptionSpec spec = Spec(std::move(key), OptionType::kString, std::move(default_value),
-                         std::move(help));
+  OptionSpec spec =
+      Spec(std::move(key), OptionType::kString, std::move(default_value), std::move(help));
   spec.allow_empty = allow_empty;
   return Add(std::move(spec));
 }
@@ -136,8 +136,8 @@ ConfigSchema& ConfigSchema::Double(std::string key, double default_value, double
 }
 
 ConfigSchema& ConfigSchema::Bool(std::string key, bool default_value, std::string help) {
-  return Add(Spec(std::move(key), OptionType::kBool, default_value ? "true" : "false",
-                  std::move(help)));
+  return Add(
+      Spec(std::move(key), OptionType::kBool, default_value ? "true" : "false", std::move(help)));
 }
 
 ConfigSchema& ConfigSchema::Enum(std::string key, std::string default_value,
@@ -190,8 +190,8 @@ absl::Status ValidateAddress(const std::string& value) {
   }
   for (char c : host) {
     if (!(absl::ascii_isalnum(c) || c == '.' || c == '-' || c == '_')) {
-      return absl::InvalidArgumentError(absl::StrCat("has a bad character '", std::string(1, c),
-                                                     "' in its host"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("has a bad character '", std::string(1, c), "' in its host"));
     }
   }
   return absl::OkStatus();
@@ -210,9 +210,9 @@ absl::StatusOr<Config> LoadConfig(const ConfigSchema& schema, const ConfigSource
     if (spec == nullptr) {
       std::vector<std::string> known;
       for (const auto& o : schema.options()) known.push_back(o.key);
-      return absl::InvalidArgumentError(absl::StrCat("config key '", key, "' (", origin,
-                                                     ") is not known; known keys: ",
-                                                     absl::StrJoin(known, ", ")));
+      return absl::InvalidArgumentError(
+          absl::StrCat("config key '", key, "' (", origin,
+                       ") is not known; known keys: ", absl::StrJoin(known, ", ")));
     }
     CELL_ASSIGN_OR_RETURN(config.values_[key], Normalize(*spec, value, origin));
     config.sources_[key] = source;

@@ -23,14 +23,14 @@ enum class OptionType { kString, kInt, kDouble, kBool, kEnum, kAddress };
 
 /// One declared configuration key.
 struct OptionSpec {
-  std::string key;            ///< "grpc_address" or "mqtt.url"
+  std::string key;  ///< "grpc_address" or "mqtt.url"
   OptionType type = OptionType::kString;
   std::string default_value;  ///< textual default, already valid
   std::string help;
-  double min = 0;             ///< kInt/kDouble: inclusive range
+  double min = 0;  ///< kInt/kDouble: inclusive range
   double max = 0;
   std::vector<std::string> choices;  ///< kEnum
-  bool allow_empty = true;    ///< kString/kAddress: may the value be ""?
+  bool allow_empty = true;           ///< kString/kAddress: may the value be ""?
 };
 
 class ConfigSchema {

@@ -20,8 +20,9 @@ class JsonFormatter final : public spdlog::formatter {
 
   void format(const spdlog::details::log_msg& msg, spdlog::memory_buf_t& dest) override {
     const auto t = std::chrono::system_clock::to_time_t(msg.time);
-    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(
-                        msg.time.time_since_epoch()).count() % 1000000;
+    const auto us =
+        std::chrono::duration_cast<std::chrono::microseconds>(msg.time.time_since_epoch()).count() %
+        1000000;
     std::tm tm{};
     gmtime_r(&t, &tm);
     char ts[64];
@@ -52,9 +53,8 @@ absl::StatusOr<spdlog::level::level_enum> ParseLogLevel(const std::string& level
   for (int i = 0; i < 7; ++i) {
     if (level == kLevels[i]) return static_cast<spdlog::level::level_enum>(i);
   }
-  return absl::InvalidArgumentError(
-      absl::StrCat("level '", level,
-                   "' is not one of trace, debug, info, warn, error, critical, off"));
+  return absl::InvalidArgumentError(absl::StrCat(
+      "level '", level, "' is not one of trace, debug, info, warn, error, critical, off"));
 }
 
 std::string LogLevelName(spdlog::level::level_enum level) {
@@ -66,8 +66,8 @@ absl::Status SetupLogging(const std::string& service, const std::string& level,
                           const std::string& format) {
   auto parsed = ParseLogLevel(level);
   if (!parsed.ok()) return parsed.status();
-  auto logger = std::make_shared<spdlog::logger>(
-      service, std::make_shared<spdlog::sinks::stderr_sink_mt>());
+  auto logger =
+      std::make_shared<spdlog::logger>(service, std::make_shared<spdlog::sinks::stderr_sink_mt>());
   if (format == "json") {
     logger->set_formatter(std::make_unique<JsonFormatter>(service));
   } else if (format == "text") {

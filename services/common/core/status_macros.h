@@ -17,10 +17,10 @@
 #define CELL_INTERNAL_CONCAT_IMPL(a, b) a##b
 #define CELL_INTERNAL_CONCAT(a, b) CELL_INTERNAL_CONCAT_IMPL(a, b)
 
-#define CELL_RETURN_IF_ERROR(expr)                         \
-  do {                                                     \
-    const ::absl::Status cell_status_ = (expr);            \
-    if (!cell_status_.ok()) return cell_status_;           \
+#define CELL_RETURN_IF_ERROR(expr)               \
+  do {                                           \
+    const ::absl::Status cell_status_ = (expr);  \
+    if (!cell_status_.ok()) return cell_status_; \
   } while (false)
 
 #define CELL_INTERNAL_ASSIGN_OR_RETURN(tmp, lhs, expr) \
@@ -31,10 +31,10 @@
 #define CELL_ASSIGN_OR_RETURN(lhs, expr) \
   CELL_INTERNAL_ASSIGN_OR_RETURN(CELL_INTERNAL_CONCAT(cell_statusor_, __LINE__), lhs, expr)
 
-#define CELL_DEMAND(cond)                                                                    \
-  do {                                                                                       \
-    if (!(cond)) {                                                                           \
-      std::fprintf(stderr, "%s:%d: invariant failed: %s\n", __FILE__, __LINE__, #cond);      \
-      std::abort();                                                                          \
-    }                                                                                        \
+#define CELL_DEMAND(cond)                                                               \
+  do {                                                                                  \
+    if (!(cond)) {                                                                      \
+      std::fprintf(stderr, "%s:%d: invariant failed: %s\n", __FILE__, __LINE__, #cond); \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (false)

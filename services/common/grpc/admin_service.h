@@ -25,8 +25,7 @@ class AdminService final : public cell::admin::v1::Admin::Service {
  public:
   explicit AdminService(const ProcessInfo* info) : info_(info) {}
 
-  grpc::Status GetInfo(grpc::ServerContext* context,
-                       const cell::admin::v1::GetInfoRequest* request,
+  grpc::Status GetInfo(grpc::ServerContext* context, const cell::admin::v1::GetInfoRequest* request,
                        cell::admin::v1::GetInfoResponse* response) override;
   grpc::Status SetLogLevel(grpc::ServerContext* context,
                            const cell::admin::v1::SetLogLevelRequest* request,

@@ -34,8 +34,8 @@ class NotBuiltYet final : public ServiceImpl {
 /// `.create = CreateNotBuiltYet<cell::perception::v1::Perception>()`
 template <typename... Apis>
 auto CreateNotBuiltYet() {
-  return [](const Config&, std::shared_ptr<prometheus::Registry>)
-             -> absl::StatusOr<std::unique_ptr<ServiceImpl>> {
+  return [](const Config&,
+            std::shared_ptr<prometheus::Registry>) -> absl::StatusOr<std::unique_ptr<ServiceImpl>> {
     return std::make_unique<NotBuiltYet<Apis...>>();
   };
 }

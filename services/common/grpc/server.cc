@@ -9,13 +9,13 @@
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
+#include "grpc/health/v1/health.pb.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "nlohmann/json.hpp"
 #include "services/common/core/command_line.h"
 #include "services/common/core/logging.h"
 #include "services/common/core/status_macros.h"
-#include "grpc/health/v1/health.pb.h"
 #include "services/common/grpc/admin_service.h"
 #include "services/common/grpc/client.h"
 #include "services/common/grpc/metrics.h"
@@ -31,14 +31,13 @@ int PortOf(const std::string& address) {
 }
 
 absl::Status WriteReadyFile(const std::string& path, const ProcessInfo& info) {
-  const nlohmann::json j = {{"service", info.service},
-                            {"pid", static_cast<int64_t>(getpid())},
-                            {"grpc_address", info.grpc_address},
-                            {"grpc_port", PortOf(info.grpc_address)},
-                            {"metrics_address", info.metrics_address},
-                            {"metrics_port", info.metrics_address.empty()
-                                                 ? 0
-                                                 : PortOf(info.metrics_address)}};
+  const nlohmann::json j = {
+      {"service", info.service},
+      {"pid", static_cast<int64_t>(getpid())},
+      {"grpc_address", info.grpc_address},
+      {"grpc_port", PortOf(info.grpc_address)},
+      {"metrics_address", info.metrics_address},
+      {"metrics_port", info.metrics_address.empty() ? 0 : PortOf(info.metrics_address)}};
   const std::string tmp = absl::StrCat(path, ".tmp.", getpid());
   {
     std::ofstream out(tmp);
@@ -141,8 +140,8 @@ int RunService(int argc, char** argv, const ServiceDefinition& definition) {
 
   const std::string program = absl::StrCat("cell-", definition.id);
   const ConfigSchema schema = CommonSchema(definition);
-  const ServiceCommandLine cli = ParseServiceCommandLine(
-      argc, argv, program, definition.description, schema, environ);
+  const ServiceCommandLine cli =
+      ParseServiceCommandLine(argc, argv, program, definition.description, schema, environ);
   if (cli.exit_code >= 0) return cli.exit_code;
 
   absl::StatusOr<Config> config = LoadConfig(schema, cli.sources);
@@ -171,8 +170,8 @@ int RunService(int argc, char** argv, const ServiceDefinition& definition) {
   ServerMetrics metrics(registry);
   std::unique_ptr<prometheus::Exposer> exposer;
   if (!config->GetString("metrics_address").empty()) {
-    auto started = StartExposer(config->GetString("metrics_address"), registry,
-                                &info.metrics_address);
+    auto started =
+        StartExposer(config->GetString("metrics_address"), registry, &info.metrics_address);
     if (!started.ok()) {
       spdlog::critical("{}", started.status().message());
       return 1;
@@ -205,10 +204,10 @@ int RunService(int argc, char** argv, const ServiceDefinition& definition) {
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
   spdlog::info("signal {}: NOT_SERVING, shutting down", signal_number);
-  const auto deadline = std::chrono::system_clock::now() +
-                        std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                            std::chrono::duration<double>(
-                                config->GetDouble("shutdown_deadline_s")));
+  const auto deadline =
+      std::chrono::system_clock::now() +
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(
+          std::chrono::duration<double>(config->GetDouble("shutdown_deadline_s")));
   (*server)->Shutdown(deadline);
   (*impl)->Shutdown();
   spdlog::info("stopped");

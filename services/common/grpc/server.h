@@ -60,8 +60,8 @@ struct ServiceDefinition {
   /// Adds the service's own configuration keys to the schema (the common ones are there).
   std::function<void(ConfigSchema&)> add_options;
   /// Builds the service from its configuration. INVALID_ARGUMENT → exit code 2.
-  std::function<absl::StatusOr<std::unique_ptr<ServiceImpl>>(
-      const Config&, std::shared_ptr<prometheus::Registry>)>
+  std::function<absl::StatusOr<std::unique_ptr<ServiceImpl>>(const Config&,
+                                                             std::shared_ptr<prometheus::Registry>)>
       create;
 };
 
@@ -72,9 +72,10 @@ class CellServer {
  public:
   /// Listens on `address` (port 0 picks one). UNAVAILABLE when it cannot listen.
   /// `metrics` and `info` must outlive the server.
-  static absl::StatusOr<std::unique_ptr<CellServer>> Start(
-      const std::string& address, std::vector<RegisteredService> services,
-      ServerMetrics* metrics, ProcessInfo* info);
+  static absl::StatusOr<std::unique_ptr<CellServer>> Start(const std::string& address,
+                                                           std::vector<RegisteredService> services,
+                                                           ServerMetrics* metrics,
+                                                           ProcessInfo* info);
   ~CellServer();
 
   /// Health of "" and of every registered service.
