@@ -1,7 +1,14 @@
 #include "services/common/grpc/metrics.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <chrono>
 #include <exception>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 
@@ -106,6 +113,29 @@ absl::StatusOr<std::unique_ptr<prometheus::Exposer>> StartExposer(
   const std::string host = address.substr(0, address.rfind(':'));
   *bound_address = absl::StrCat(host, ":", ports.empty() ? 0 : ports.front());
   return exposer;
+}
+
+void StopExposer(std::unique_ptr<prometheus::Exposer> exposer, const std::string& bound_address) {
+  if (exposer == nullptr) return;
+  std::atomic<bool> done{false};
+  std::thread stopper([&] {
+    exposer.reset();
+    done = true;
+  });
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(
+      static_cast<uint16_t>(std::atoi(bound_address.substr(bound_address.rfind(':') + 1).c_str())));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  while (!done) {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd >= 0) {
+      (void)connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr));
+      close(fd);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  stopper.join();
 }
 
 }  // namespace cell::common

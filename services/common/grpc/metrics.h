@@ -41,6 +41,10 @@ absl::StatusOr<std::unique_ptr<prometheus::Exposer>> StartExposer(
     const std::string& address, std::shared_ptr<prometheus::Registry> registry,
     std::string* bound_address);
 
+/// Stops an exposer promptly. civetweb's listener only notices the stop flag when its poll()
+/// returns (up to 2 s), so this pokes the bound port until the exposer is gone.
+void StopExposer(std::unique_ptr<prometheus::Exposer> exposer, const std::string& bound_address);
+
 /// grpc::StatusCode -> "OK", "INVALID_ARGUMENT", ...
 const char* StatusCodeName(int code);
 

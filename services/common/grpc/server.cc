@@ -210,6 +210,7 @@ int RunService(int argc, char** argv, const ServiceDefinition& definition) {
           std::chrono::duration<double>(config->GetDouble("shutdown_deadline_s")));
   (*server)->Shutdown(deadline);
   (*impl)->Shutdown();
+  StopExposer(std::move(exposer), info.metrics_address);
   spdlog::info("stopped");
   spdlog::default_logger()->flush();
   return 0;
