@@ -19,3 +19,13 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 if(CELL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()
+
+# Geometry, simulation and rendering.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(assimp CONFIG REQUIRED)
+find_package(embree 3 CONFIG REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+# Double-precision Bullet (BT_USE_DOUBLE_PRECISION comes with its flags), for determinism and
+# millimetre-scale contacts far from the origin.
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)

@@ -23,3 +23,5 @@ if(CELL_BUILD_TESTS)
     SRCS grpc/test/server_test.cc grpc/test/metrics_test.cc
     DEPS cell::common_grpc)
 endif()
+
+add_subdirectory(model)
