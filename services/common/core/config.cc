@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 
 #include "absl/strings/ascii.h"
@@ -56,6 +57,29 @@ absl::StatusOr<std::string> Normalize(const OptionSpec& spec, const std::string&
         if (c == value) return value;
       }
       return bad(absl::StrCat("is not one of: ", absl::StrJoin(spec.choices, ", ")));
+    case OptionType::kPath: {
+      if (value.empty()) {
+        if (spec.allow_empty) return value;
+        return bad("must not be empty");
+      }
+      std::filesystem::path path(value);
+      if (path.is_relative()) {
+        // origin is "<file>" for file values, "flag ..." / "env ..." otherwise.
+        const bool from_file =
+            origin.rfind("flag ", 0) != 0 && origin.rfind("env ", 0) != 0 && origin != "default";
+        const std::filesystem::path base = from_file ? std::filesystem::path(origin).parent_path()
+                                                     : std::filesystem::current_path();
+        path = base / path;
+      }
+      path = path.lexically_normal();
+      std::error_code ec;
+      if (spec.must_exist && !std::filesystem::exists(path, ec)) {
+        return absl::InvalidArgumentError(absl::StrCat("config key '", spec.key, "' (", origin,
+                                                       "): path '", path.string(),
+                                                       "' does not exist"));
+      }
+      return path.string();
+    }
     case OptionType::kAddress: {
       if (value.empty()) {
         if (spec.allow_empty) return value;
@@ -148,6 +172,15 @@ ConfigSchema& ConfigSchema::Enum(std::string key, std::string default_value,
   return Add(std::move(spec));
 }
 
+ConfigSchema& ConfigSchema::Path(std::string key, std::string default_value, std::string help,
+                                 bool allow_empty, bool must_exist) {
+  OptionSpec spec =
+      Spec(std::move(key), OptionType::kPath, std::move(default_value), std::move(help));
+  spec.allow_empty = allow_empty;
+  spec.must_exist = must_exist;
+  return Add(std::move(spec));
+}
+
 ConfigSchema& ConfigSchema::Address(std::string key, std::string default_value, std::string help,
                                     bool allow_empty) {
   OptionSpec spec =
@@ -204,6 +237,18 @@ absl::StatusOr<Config> LoadConfig(const ConfigSchema& schema, const ConfigSource
     config.values_[o.key] = o.default_value;
     config.sources_[o.key] = "default";
   }
+  auto check_required = [&]() -> absl::Status {
+    for (const auto& o : schema.options()) {
+      if (o.type == OptionType::kPath && !o.allow_empty && config.values_[o.key].empty()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("config key '", o.key,
+                         "' is required (a path; set it in the config "
+                         "file, ",
+                         FlagNameOf(o.key), " or ", EnvNameOf(o.key), ")"));
+      }
+    }
+    return absl::OkStatus();
+  };
   auto apply = [&](const std::string& key, const std::string& value, const std::string& source,
                    const std::string& origin) -> absl::Status {
     const OptionSpec* spec = schema.Find(key);
@@ -234,6 +279,11 @@ absl::StatusOr<Config> LoadConfig(const ConfigSchema& schema, const ConfigSource
     }
     std::map<std::string, std::string> flat;
     if (root.IsMap()) CELL_RETURN_IF_ERROR(Flatten(root, "", origin, flat));
+    // Unknown keys first: a misspelt key is the likelier mistake, and its message should not
+    // hide behind a value error of another key.
+    for (const auto& [key, value] : flat) {
+      if (schema.Find(key) == nullptr) CELL_RETURN_IF_ERROR(apply(key, value, "file", origin));
+    }
     for (const auto& [key, value] : flat) {
       CELL_RETURN_IF_ERROR(apply(key, value, "file", origin));
     }
@@ -248,6 +298,7 @@ absl::StatusOr<Config> LoadConfig(const ConfigSchema& schema, const ConfigSource
   for (const auto& [key, value] : sources.flags) {
     CELL_RETURN_IF_ERROR(apply(key, value, "flag", absl::StrCat("flag ", FlagNameOf(key))));
   }
+  CELL_RETURN_IF_ERROR(check_required());
   return config;
 }
 

@@ -19,7 +19,7 @@
 
 namespace cell::common {
 
-enum class OptionType { kString, kInt, kDouble, kBool, kEnum, kAddress };
+enum class OptionType { kString, kInt, kDouble, kBool, kEnum, kAddress, kPath };
 
 /// One declared configuration key.
 struct OptionSpec {
@@ -30,7 +30,8 @@ struct OptionSpec {
   double min = 0;  ///< kInt/kDouble: inclusive range
   double max = 0;
   std::vector<std::string> choices;  ///< kEnum
-  bool allow_empty = true;           ///< kString/kAddress: may the value be ""?
+  bool allow_empty = true;           ///< kString/kAddress/kPath: may the value be ""?
+  bool must_exist = false;           ///< kPath: the file or folder must exist
 };
 
 class ConfigSchema {
@@ -44,6 +45,11 @@ class ConfigSchema {
   ConfigSchema& Bool(std::string key, bool default_value, std::string help);
   ConfigSchema& Enum(std::string key, std::string default_value, std::vector<std::string> choices,
                      std::string help);
+  /// A file or folder. A relative value from the config file is resolved against the file's
+  /// folder; from a flag or env var, against the working directory. With `must_exist` the
+  /// path must exist (a clear error names it otherwise); "" only when allow_empty.
+  ConfigSchema& Path(std::string key, std::string default_value, std::string help,
+                     bool allow_empty = false, bool must_exist = true);
   /// host:port with port in [0, 65535]; "" allowed when allow_empty (e.g. metrics off).
   ConfigSchema& Address(std::string key, std::string default_value, std::string help,
                         bool allow_empty = false);

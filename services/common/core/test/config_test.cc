@@ -1,5 +1,7 @@
 #include "services/common/core/config.h"
 
+#include <filesystem>
+
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
@@ -158,6 +160,38 @@ TEST(ConfigTest, EffectiveConfigRoundTripsThroughYaml) {
   EXPECT_EQ(reloaded->GetInt("workers"), 3);
   EXPECT_EQ(reloaded->GetString("mqtt.url"), "tcp://b:1");
   EXPECT_EQ(reloaded->GetString("grpc_address"), "127.0.0.1:50052");
+}
+
+}  // namespace
+}  // namespace cell::common
+
+namespace cell::common {
+namespace {
+
+TEST(ConfigPathTest, RelativeFileValuesResolveAgainstTheFileFolder) {
+  const std::string dir = ::testing::TempDir();
+  ConfigSchema schema;
+  schema.Path("urdf", "", "robot").Path("log_dir", "", "logs", true, false);
+  ConfigSources src;
+  src.yaml_origin = dir + "/cfg/robot.yaml";
+  src.yaml_text = "urdf: ../\nlog_dir: logs\n";
+  auto config = LoadConfig(schema, src);
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->GetString("log_dir"),
+            std::filesystem::path(dir + "/cfg/logs").lexically_normal().string());
+}
+
+TEST(ConfigPathTest, MissingRequiredOrNonexistentPathsAreRejectedByName) {
+  ConfigSchema schema;
+  schema.Path("urdf", "", "robot");
+  auto missing = LoadConfig(schema, {});
+  ASSERT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(missing.status().message(), HasSubstr("'urdf' is required"));
+  ConfigSources src;
+  src.flags = {{"urdf", "/no/such/robot.urdf"}};
+  auto absent = LoadConfig(schema, src);
+  ASSERT_EQ(absent.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(absent.status().message(), HasSubstr("/no/such/robot.urdf"));
 }
 
 }  // namespace

@@ -1,0 +1,177 @@
+#include "sim/core/controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "services/common/core/status_macros.h"
+
+namespace cell::sim {
+namespace {
+
+// Index of each joint's child link subtree: links moved by joint j.
+std::vector<std::vector<std::string>> Subtrees(const model::RobotModel& robot) {
+  std::vector<std::vector<std::string>> out;
+  for (const std::string& name : robot.actuated_joints()) {
+    std::vector<std::string> links = {robot.FindJoint(name)->child_link};
+    for (size_t k = 0; k < links.size(); ++k) {
+      for (const auto& j : robot.joints()) {
+        if (j.parent_link == links[k]) links.push_back(j.child_link);
+      }
+    }
+    out.push_back(links);
+  }
+  return out;
+}
+
+// World-frame axis and origin of joint `name` at link poses `poses` (root frame).
+void JointFrame(const model::RobotModel& robot, const std::string& name,
+                const std::map<std::string, Eigen::Isometry3d>& poses, Eigen::Vector3d* axis,
+                Eigen::Vector3d* origin) {
+  const model::Joint* j = robot.FindJoint(name);
+  const Eigen::Isometry3d X_root_joint = poses.at(j->parent_link) * j->X_parent_joint;
+  *axis = X_root_joint.linear() * j->axis.normalized();
+  *origin = X_root_joint.translation();
+}
+
+}  // namespace
+
+JointController::JointController(const model::RobotModel& robot, const ControllerGains& gains)
+    : robot_(robot), gains_(gains) {
+  const int n = static_cast<int>(robot.actuated_joints().size());
+  nominal_damping_.resize(n);
+  coulomb_.resize(n);
+  effort_.resize(n);
+  subtrees_ = Subtrees(robot);
+  for (int i = 0; i < n; ++i) {
+    const model::Joint* j = robot.FindJoint(robot.actuated_joints()[i]);
+    nominal_damping_[i] = j->damping;
+    coulomb_[i] = j->friction;
+    effort_[i] = j->limits.effort;
+  }
+  for (const model::Link& link : robot.links()) {
+    std::vector<int> joints;
+    for (int i = 0; i < n; ++i) {
+      for (const std::string& l : subtrees_[i]) {
+        if (l == link.name) joints.push_back(i);
+      }
+    }
+    movers_.push_back(joints);
+  }
+  Eigen::VectorXd q_home = Eigen::VectorXd::Zero(n);
+  if (auto it = robot.named_poses().find("home"); it != robot.named_poses().end()) {
+    q_home = it->second;
+  }
+  inertia_ = EffectiveInertia(q_home);
+}
+
+void JointController::Compute(const Eigen::VectorXd& q, const Eigen::Isometry3d& X_W_base,
+                              Eigen::MatrixXd* M, Eigen::VectorXd* gravity) const {
+  const int n = static_cast<int>(robot_.actuated_joints().size());
+  const auto poses = robot_.LinkPoses(q);
+  const Eigen::Vector3d g_root = X_W_base.linear().transpose() * Eigen::Vector3d(0, 0, -9.81);
+  std::vector<Eigen::Vector3d> axis(n), origin(n);
+  std::vector<bool> prismatic(n);
+  for (int i = 0; i < n; ++i) {
+    const model::Joint* j = robot_.FindJoint(robot_.actuated_joints()[i]);
+    JointFrame(robot_, j->name, poses, &axis[i], &origin[i]);
+    prismatic[i] = j->type == model::JointType::kPrismatic;
+  }
+  if (M != nullptr) M->setZero(n, n);
+  if (gravity != nullptr) gravity->setZero(n);
+  const auto& links = robot_.links();
+  for (size_t k = 0; k < links.size(); ++k) {
+    const model::Link& link = links[k];
+    if (link.mass <= 0 || movers_[k].empty()) continue;
+    const Eigen::Isometry3d& X = poses.at(link.name);
+    const Eigen::Vector3d c = X * link.p_link_com;
+    const Eigen::Matrix3d I_W = X.linear() * link.inertia_com * X.linear().transpose();
+    // Jacobian columns of this link's COM (linear) and rotation (angular) per moving joint.
+    std::vector<Eigen::Vector3d> lin, ang;
+    for (int i : movers_[k]) {
+      lin.push_back(prismatic[i] ? axis[i] : Eigen::Vector3d(axis[i].cross(c - origin[i])));
+      ang.push_back(prismatic[i] ? Eigen::Vector3d::Zero() : axis[i]);
+      if (gravity != nullptr) (*gravity)[i] -= lin.back().dot(link.mass * g_root);
+    }
+    if (M == nullptr) continue;
+    for (size_t a = 0; a < movers_[k].size(); ++a) {
+      for (size_t b = 0; b < movers_[k].size(); ++b) {
+        (*M)(movers_[k][a], movers_[k][b]) +=
+            link.mass * lin[a].dot(lin[b]) + ang[a].dot(I_W * ang[b]);
+      }
+    }
+  }
+  if (M != nullptr) {
+    for (int i = 0; i < n; ++i) {
+      const model::Joint* j = robot_.FindJoint(robot_.actuated_joints()[i]);
+      if (!prismatic[i]) (*M)(i, i) += j->armature;  // the drive's reflected rotor inertia
+      (*M)(i, i) = std::max((*M)(i, i), gains_.min_inertia);
+    }
+  }
+}
+
+Eigen::MatrixXd JointController::MassMatrix(const Eigen::VectorXd& q) const {
+  Eigen::MatrixXd M;
+  Compute(q, Eigen::Isometry3d::Identity(), &M, nullptr);
+  return M;
+}
+
+Eigen::VectorXd JointController::EffectiveInertia(const Eigen::VectorXd& q) const {
+  const Eigen::MatrixXd Minv = MassMatrix(q).inverse();
+  Eigen::VectorXd I(Minv.rows());
+  for (int i = 0; i < I.size(); ++i) I[i] = 1.0 / Minv(i, i);
+  return I;
+}
+
+Eigen::VectorXd JointController::GravityTorques(const Eigen::VectorXd& q,
+                                                const Eigen::Isometry3d& X_W_base) const {
+  Eigen::VectorXd g;
+  Compute(q, X_W_base, nullptr, &g);
+  return g;
+}
+
+Eigen::VectorXd JointController::Command(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                         const Eigen::VectorXd& q_des,
+                                         const Eigen::VectorXd& qd_des,
+                                         const Eigen::VectorXd& qdd_des,
+                                         const Eigen::VectorXd& temperatures, bool use_feedforward,
+                                         const Eigen::Isometry3d& X_W_base) const {
+  Eigen::MatrixXd M;
+  Eigen::VectorXd g;
+  Compute(q, X_W_base, &M, &g);
+  const Eigen::MatrixXd Minv = M.inverse();
+  for (int i = 0; i < inertia_.size(); ++i) inertia_[i] = 1.0 / Minv(i, i);
+  const double w = gains_.bandwidth;
+  const Eigen::VectorXd u =
+      qdd_des + w * w * (q_des - q) + 2.0 * gains_.damping_ratio * w * (qd_des - qd);
+  Eigen::VectorXd tau = M * u + g + nominal_damping_.cwiseProduct(qd_des);
+  const double dt = gains_.control_period;
+  if (use_feedforward && dynamics_.has_value()) {
+    for (int i = 0; i < tau.size() && i < static_cast<int>(dynamics_->size()); ++i) {
+      const JointFrictionModel& m = (*dynamics_)[i];
+      const double c = m.viscous_at_ref + m.viscous_per_c * (temperatures[i] - m.ref_temperature_c);
+      const double width = std::max(0.01, m.coulomb / (0.125 * inertia_[i] / dt));
+      tau[i] += (c - nominal_damping_[i]) * qd_des[i] + m.coulomb * std::tanh(qd_des[i] / width);
+    }
+  }
+  for (int i = 0; i < tau.size(); ++i) tau[i] = std::clamp(tau[i], -effort_[i], effort_[i]);
+  return tau;
+}
+
+Eigen::VectorXd JointController::PlantTorques(const Eigen::VectorXd& qd,
+                                              const Eigen::VectorXd& damping_factors) const {
+  Eigen::VectorXd tau(qd.size());
+  const double dt = gains_.control_period;
+  for (int i = 0; i < qd.size(); ++i) {
+    const double bound = 0.25 * inertia_[i] / dt;  // explicit-integration stability
+    const double c = std::min(nominal_damping_[i] * damping_factors[i], bound);
+    const double width = std::max(0.01, coulomb_[i] / (0.125 * inertia_[i] / dt));
+    tau[i] = -c * qd[i] - coulomb_[i] * std::tanh(qd[i] / width);
+  }
+  return tau;
+}
+
+void JointController::SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model) {
+  dynamics_ = std::move(model);
+}
+
+}  // namespace cell::sim

@@ -1,0 +1,245 @@
+#pragma once
+// The simulated robot and workstation behind cell.robot.v1.Robot and cell.sim.v1.SimControl:
+// Bullet physics (PhysicsWorld), Embree RGB-D (Renderer), the joint controller with warming
+// joints, the CNC machine's IO, the robot-side safety controller and heartbeat watchdog, the
+// walking base with its stop error and vibration, fault injection and ground truth.
+//
+// A simulation thread steps physics at the control rate (500 Hz by default), in real time or as
+// fast as possible (TimeMode). Every public method is thread-safe and may block the calling
+// (gRPC) thread until the simulated action ends, the `stop` predicate says so (deadline or
+// cancellation) or the sim is destroyed.
+//
+// Frames: W world (cell floor), base = robot root link; X_W_base true vs odometry; camera
+// optical frame C. Units SI, times in sim seconds unless named wall.
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "Eigen/Core"
+#include "Eigen/Geometry"
+#include "absl/status/statusor.h"
+#include "services/common/model/cell_description.h"
+#include "services/common/model/part_library.h"
+#include "services/common/model/robot_model.h"
+#include "sim/core/controller.h"
+#include "sim/core/machine.h"
+#include "sim/core/randomization.h"
+#include "sim/core/render/renderer.h"
+#include "sim/core/safety.h"
+#include "sim/core/sim_types.h"
+#include "sim/core/thermal.h"
+#include "sim/core/trajectory.h"
+#include "sim/core/watchdog.h"
+
+namespace cell::sim {
+
+class PhysicsWorld;
+struct PartBody;
+
+/// Returns true when the caller gives up (deadline passed, call cancelled).
+using StopPredicate = std::function<bool()>;
+
+class RobotSim {
+ public:
+  static absl::StatusOr<std::unique_ptr<RobotSim>> Create(const RobotSimOptions& options);
+  ~RobotSim();
+
+  RobotSim(const RobotSim&) = delete;
+  RobotSim& operator=(const RobotSim&) = delete;
+
+  const model::RobotModel& robot() const { return *robot_; }
+  const model::CellDescription& cell() const { return cell_; }
+  const model::PartLibrary& parts() const { return parts_; }
+  const RobotSimOptions& options() const { return options_; }
+
+  // --- Robot API -----------------------------------------------------------------------------
+  RobotSnapshot Snapshot() const;
+
+  /// Validates and starts a trajectory. INVALID_ARGUMENT (names, NaN, limits, times, speed
+  /// scaling), FAILED_PRECONDITION (safety stop, another trajectory or a walk running, first
+  /// point too far from the current state). Nothing moves when it fails.
+  absl::StatusOr<std::string> StartTrajectory(const JointTrajectory& trajectory,
+                                              const ExecutionOptions& options);
+  /// Waits until a progress sample newer than `after_sequence` exists (or the trajectory ended)
+  /// and returns it; nullopt when `stop` said so first. NOT_FOUND for an unknown id.
+  absl::StatusOr<std::optional<ExecutionProgress>> WaitProgress(const std::string& id,
+                                                                uint64_t after_sequence,
+                                                                const StopPredicate& stop);
+  /// Cancels `id` (or whatever runs when empty); returns the id that was running, "" if none.
+  std::string CancelTrajectory(const std::string& id);
+
+  /// INVALID_ARGUMENT for widths/speeds/forces out of range; FAILED_PRECONDITION in a
+  /// safety stop. Blocks until the fingers stop.
+  absl::StatusOr<GripperResult> Gripper(const GripperCommand& command, const StopPredicate& stop);
+
+  /// NOT_FOUND for an unknown station, INVALID_ARGUMENT for speed scaling outside [0, 1];
+  /// FAILED_PRECONDITION during a safety stop or a running trajectory. Blocks until arrival;
+  /// when `stop` says so first, the base stops where it is (station unknown) and the call
+  /// returns CANCELLED.
+  absl::StatusOr<WalkResult> Walk(const std::string& station, double speed_scaling,
+                                  const StopPredicate& stop);
+
+  /// Renders the wrist camera. UNAVAILABLE during a camera dropout fault.
+  absl::StatusOr<RgbdCapture> CaptureRgbd();
+
+  /// Opens or closes the CNC door and waits until it has stopped.
+  absl::Status SetDoor(bool open, const StopPredicate& stop);
+  /// An ideal (noise-free) render of the cell from any camera in the world, for people.
+  RgbdImage RenderView(const CameraModel& camera, const Eigen::Isometry3d& X_W_C);
+  absl::Status SetClamp(bool closed);
+  absl::Status PressCycleStart();
+  absl::Status SetConveyor(bool running);
+  MachineSnapshot Machine() const;
+
+  SafetySnapshot Safety() const;
+  /// The camera the robot reports: intrinsics and X_link_C (optical frame relative to the
+  /// URDF's camera_optical frame).
+  std::pair<CameraModel, Eigen::Isometry3d> NominalCamera() const;
+  absl::Status ResetSafety(const std::string& operator_id);
+
+  /// Heartbeat from `client` (wall clock now); Disarm ends supervision gracefully.
+  void Heartbeat(const std::string& client);
+  void DisarmWatchdog();
+  bool watchdog_armed() const { return watchdog_.armed(); }
+
+  /// Installs the identified friction model (one per actuated joint, RobotModel order), or
+  /// clears it. INVALID_ARGUMENT for a wrong count or non-finite values.
+  absl::Status SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model);
+
+  // --- SimControl ----------------------------------------------------------------------------
+  /// New episode: seed, randomization, bin contents, start station. Fills and settles the bin.
+  /// INVALID_ARGUMENT for an unknown part type or station, a count of 0 or > 60, bad
+  /// randomization values. Returns a digest of the settled bin (same seed → same digest).
+  absl::StatusOr<ResetResult> Reset(const ResetCommand& command);
+  GroundTruth Truth() const;
+  /// Schedules a fault; returns its id. INVALID_ARGUMENT for bad parameters.
+  absl::StatusOr<std::string> InjectFault(const FaultCommand& fault);
+  /// Ends one fault (NOT_FOUND for an unknown id) or all (id ""); returns the ids ended.
+  absl::StatusOr<std::vector<std::string>> ClearFaults(const std::string& id);
+  void SetTimeMode(TimeMode mode);
+  /// Replaces the camera the robot reports as nominal (calibration written back): intrinsics,
+  /// and X_link_C, the optical frame relative to the URDF's camera_optical frame.
+  absl::Status SetNominalCamera(const CameraModel& camera, const Eigen::Isometry3d& X_link_C);
+
+  /// Steps the simulation synchronously by `seconds` of sim time (tests; the sim thread is
+  /// paused meanwhile). Only when created with options.start_thread = false.
+  void AdvanceForTest(double seconds);
+  /// Puts the arm at `q` at rest, without moving through the space between (viewers and
+  /// evaluation set-ups only; never the cell's pipeline). INVALID_ARGUMENT for a wrong size or
+  /// a value outside the limits; FAILED_PRECONDITION while anything moves.
+  absl::Status TeleportArm(const Eigen::VectorXd& q);
+  double sim_time() const;
+
+ private:
+  explicit RobotSim(const RobotSimOptions& options);
+  absl::Status Init();
+  void Loop();
+  void StepLocked();  // one control period; mu_ held
+
+  // Pieces of StepLocked (robot_sim_step.cc).
+  void UpdateSafetyLocked();
+  void UpdateMotionLocked(Eigen::VectorXd& q_des, Eigen::VectorXd& qd_des,
+                          Eigen::VectorXd& qdd_des);
+  void UpdateGripperLocked(double& finger_force);
+  void UpdateWalkLocked();
+  void UpdateFaultsLocked();
+  void RecordProgressLocked(const Eigen::VectorXd& q_des);
+  void FinishTrajectoryLocked(ExecutionOutcome outcome, const std::string& message);
+  void StartRetreatLocked(const std::string& why);
+  bool QuiescentLocked() const;
+
+  // Scene and rendering (robot_sim_render.cc).
+  absl::Status BuildRenderSceneLocked();
+  void SyncRenderPosesLocked();
+  Eigen::Isometry3d TrueCameraPoseLocked() const;
+  Eigen::Isometry3d NominalCameraPoseInBaseLocked() const;
+  CameraModel TrueCameraLocked() const;
+
+  // Ground truth (robot_sim_truth.cc).
+  GroundTruth TruthLocked() const;
+  PartLocationKind ClassifyLocked(const PartBody& part, bool* seated, double* seat_pos_error,
+                                  double* seat_rot_error) const;
+  bool PartHeldLocked(int part_id) const;
+
+  absl::Status ResetLocked(const ResetCommand& command);
+
+  RobotSimOptions options_;
+  std::unique_ptr<model::RobotModel> robot_;
+  model::CellDescription cell_;
+  model::PartLibrary parts_;
+  RandomizationConfig configured_randomization_;
+
+  mutable std::mutex mu_;
+  std::condition_variable progress_cv_;
+  std::unique_ptr<PhysicsWorld> world_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<JointController> controller_;
+  std::unique_ptr<ThermalModel> thermal_;
+  MachineModel machine_{MachineParams{}};
+  SafetyController safety_;
+  HeartbeatWatchdog watchdog_;
+  SafetyInputs safety_inputs_;
+  RandomizationConfig randomization_;
+  EpisodeRandomization episode_;
+  std::mt19937_64 rng_{1};
+  std::mt19937_64 sensor_rng_{2};
+  uint64_t seed_ = 1;
+  TimeMode time_mode_ = TimeMode::kRealTime;
+
+  // Robot state.
+  Eigen::VectorXd q_hold_;  ///< brake/hold target
+  Eigen::VectorXd last_tau_;
+  struct ActiveTrajectory;
+  std::unique_ptr<ActiveTrajectory> trajectory_;
+  std::map<std::string, ExecutionProgress> finished_;  ///< last progress of ended trajectories
+  uint64_t trajectory_counter_ = 0;
+  std::vector<Eigen::VectorXd> path_history_;  ///< for the watchdog retreat
+  struct GripperState;
+  std::unique_ptr<GripperState> gripper_;
+  struct WalkState;
+  std::unique_ptr<WalkState> walk_;
+  std::string station_;  ///< current station, "" while walking
+  Eigen::Isometry3d X_W_base_true_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_W_base_odometry_ = Eigen::Isometry3d::Identity();
+  double vibration_phase_ = 0.0;
+  double last_walk_end_ = -1e9;
+  std::string retreat_reason_;
+  bool retreating_ = false;
+
+  // Camera. X_optical_C_nominal_ corrects the URDF's camera_optical frame (identity until a
+  // calibration is written back).
+  CameraModel factory_camera_;  ///< the datasheet camera: the true one is this plus the errors
+  CameraModel nominal_camera_;  ///< what the robot reports
+  Eigen::Isometry3d X_link_C_nominal_ = Eigen::Isometry3d::Identity();
+  std::map<std::string, model::TriangleMesh> part_meshes_;  ///< by part type
+
+  // Parts and faults.
+  std::vector<PartRecord> part_records_;
+  std::vector<ActiveFault> faults_;
+  uint64_t fault_counter_ = 0;
+  bool FaultActiveLocked(FaultType type) const;
+  uint32_t robot_collisions_ = 0;
+  std::set<std::string> collision_pairs_;
+  double max_penetration_ = 0.0;
+
+  // Render objects: id per robot link / solid / part.
+  std::map<std::string, int> link_objects_;
+  std::map<std::string, int> solid_objects_;
+  std::map<int, int> part_objects_;
+
+  bool reanchor_ = false;  ///< the loop re-anchors its pacing (after Reset)
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+}  // namespace cell::sim

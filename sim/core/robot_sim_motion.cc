@@ -1,0 +1,267 @@
+// RobotSim: trajectory execution, progress, retreat and the gripper inside the control loop.
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "sim/core/physics/world.h"
+#include "sim/core/robot_sim.h"
+#include "sim/core/robot_sim_internal.h"
+
+namespace cell::sim {
+namespace {
+
+int IndexOf(const std::vector<std::string>& names, const std::string& name) {
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace
+
+void RobotSim::UpdateMotionLocked(Eigen::VectorXd& q_des, Eigen::VectorXd& qd_des,
+                                  Eigen::VectorXd& qdd_des) {
+  if (trajectory_ == nullptr) return;
+  ActiveTrajectory& a = *trajectory_;
+  const double s = a.options.speed_scaling;
+  const double t = (world_->time() - a.start_time) * s;
+  const JointSample d = a.sampler.Sample(t);
+  q_des = a.q_start;
+  for (size_t k = 0; k < a.indices.size(); ++k) {
+    q_des[a.indices[k]] = d.q[k];
+    qd_des[a.indices[k]] = d.qd[k] * s;
+    qdd_des[a.indices[k]] = d.qdd[k] * s * s;
+  }
+  // The gripper is not part of an arm trajectory: it keeps its own target.
+  const int finger = IndexOf(robot_->actuated_joints(), "finger_left");
+  if (finger >= 0) q_des[finger] = world_->JointPositions()[finger];
+  q_hold_ = q_des;
+  if (std::fmod(world_->time(), 0.1) < world_->time_step()) {
+    path_history_.push_back(world_->JointPositions());
+    if (path_history_.size() > 600) path_history_.erase(path_history_.begin());
+  }
+}
+
+void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
+  if (trajectory_ == nullptr) return;
+  ActiveTrajectory& a = *trajectory_;
+  const double now = world_->time();
+  const double t = (now - a.start_time) * a.options.speed_scaling;
+  const Eigen::VectorXd q = world_->JointPositions();
+  const Eigen::VectorXd qd = world_->JointVelocities();
+  ExecutionProgress& p = a.progress;
+  p.time_from_start = std::min(t, a.sampler.duration());
+  double max_err = 0.0;
+  p.joint_error.resize(a.indices.size());
+  p.positions.resize(a.indices.size());
+  p.velocities.resize(a.indices.size());
+  p.efforts.resize(a.indices.size());
+  for (size_t k = 0; k < a.indices.size(); ++k) {
+    const int i = a.indices[k];
+    p.joint_error[k] = q_des[i] - q[i];
+    p.positions[k] = q[i];
+    p.velocities[k] = qd[i];
+    p.efforts[k] = last_tau_[i];
+    max_err = std::max(max_err, std::abs(p.joint_error[k]));
+  }
+  p.max_joint_error = std::max(p.max_joint_error, max_err);
+  const auto tcp_des = robot_->ForwardKinematics(q_des, "tcp");
+  const auto tcp = robot_->ForwardKinematics(q, "tcp");
+  if (tcp_des.ok() && tcp.ok()) {
+    p.tcp_error = (tcp_des->translation() - tcp->translation()).norm();
+    p.tcp_rotation_error = RotationAngle(tcp_des->linear(), tcp->linear());
+    p.max_tcp_error = std::max(p.max_tcp_error, p.tcp_error);
+  }
+  p.object_held = gripper_->holding;
+  p.sim_time = now;
+
+  if (a.options.path_tolerance > 0 && p.tcp_error > a.options.path_tolerance) {
+    FinishTrajectoryLocked(ExecutionOutcome::kTrackingError,
+                           absl::StrCat("tcp error ", p.tcp_error * 1000, " mm > ",
+                                        a.options.path_tolerance * 1000, " mm at t=", t, " s"));
+    return;
+  }
+  if (a.options.stop_on_object_lost && !gripper_->holding) {
+    FinishTrajectoryLocked(ExecutionOutcome::kObjectLost, "the gripper lost its object");
+    return;
+  }
+  if (a.cancel_requested) {
+    FinishTrajectoryLocked(ExecutionOutcome::kCancelled, "cancelled");
+    return;
+  }
+  if (t >= a.sampler.duration()) {
+    const double goal = a.options.goal_tolerance > 0 ? a.options.goal_tolerance : 0.01;
+    const double settle =
+        a.options.goal_time_tolerance_s > 0 ? a.options.goal_time_tolerance_s : 1.0;
+    if (max_err <= goal) {
+      FinishTrajectoryLocked(
+          a.retreat ? ExecutionOutcome::kWatchdogRetreat : ExecutionOutcome::kSucceeded,
+          a.retreat ? retreat_reason_ : "");
+      return;
+    }
+    if (t - a.sampler.duration() > settle * a.options.speed_scaling) {
+      FinishTrajectoryLocked(ExecutionOutcome::kGoalNotReached,
+                             absl::StrCat("joint error ", max_err, " > goal tolerance ", goal,
+                                          " after ", settle, " s"));
+      return;
+    }
+  }
+  if (now >= a.next_progress) {
+    ++p.sequence;
+    a.next_progress = now + 1.0 / a.options.progress_rate_hz;
+  }
+}
+
+void RobotSim::FinishTrajectoryLocked(ExecutionOutcome outcome, const std::string& message) {
+  if (trajectory_ == nullptr) return;
+  ExecutionProgress p = trajectory_->progress;
+  p.done = true;
+  p.outcome = outcome;
+  p.message = message;
+  ++p.sequence;
+  finished_[p.id] = p;
+  if (finished_.size() > 64) finished_.erase(finished_.begin());
+  // Hold where the arm is now (not where the trajectory wanted it).
+  q_hold_ = world_->JointPositions();
+  if (trajectory_->retreat) retreating_ = false;
+  trajectory_.reset();
+}
+
+void RobotSim::StartRetreatLocked(const std::string& why) {
+  retreat_reason_ = why;
+  const bool was_moving = trajectory_ != nullptr;
+  if (!was_moving) path_history_.clear();  // at rest: straight to the safe pose
+  if (trajectory_ != nullptr) FinishTrajectoryLocked(ExecutionOutcome::kWatchdogRetreat, why);
+  if (walk_ != nullptr && walk_->active) {
+    // Stop walking where the base is; the station is unknown now.
+    walk_->active = false;
+    walk_->result.outcome = WalkOutcome::kWatchdogRetreat;
+    walk_->result.X_W_base_odometry = X_W_base_odometry_;
+    ++walk_->generation;
+    station_.clear();
+  }
+  // Back along the way the interrupted trajectory came (newest first), a path known to be free,
+  // then to the safe pose (a tucked posture taught for this), all at reduced speed.
+  const auto& names = robot_->actuated_joints();
+  JointTrajectory retreat;
+  const int finger = IndexOf(names, "finger_left");
+  for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+    if (i != finger) retreat.joint_names.push_back(names[i]);
+  }
+  std::vector<Eigen::VectorXd> waypoints = {world_->JointPositions()};
+  for (auto it = path_history_.rbegin(); it != path_history_.rend(); ++it) {
+    if ((*it - waypoints.back()).cwiseAbs().maxCoeff() > 0.05) waypoints.push_back(*it);
+  }
+  waypoints.push_back(robot_->named_poses().at("safe"));
+  double t = 0.0;
+  for (size_t w = 0; w < waypoints.size(); ++w) {
+    if (w > 0) {
+      double seg = 0.05;
+      for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+        if (i == finger) continue;
+        const double v =
+            robot_->FindJoint(names[i])->limits.velocity * options_.retreat_speed_scaling;
+        seg = std::max(seg, 1.875 * std::abs(waypoints[w][i] - waypoints[w - 1][i]) / v);
+      }
+      t += seg;
+    }
+    TrajectoryPoint p;
+    p.time_from_start = t;
+    for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+      if (i == finger) continue;
+      // Clamp into limits (a history sample may sit a hair outside after a stop).
+      const model::JointLimits& l = robot_->FindJoint(names[i])->limits;
+      p.positions.push_back(std::clamp(waypoints[w][i], l.lower, l.upper));
+      if (w == 0 || w + 1 == waypoints.size()) p.velocities.push_back(0.0);
+    }
+    if (w != 0 && w + 1 != waypoints.size()) p.velocities.clear();
+    retreat.points.push_back(std::move(p));
+  }
+  // Velocities only at the ends: the sampler derives interior slopes.
+  for (size_t w = 1; w + 1 < retreat.points.size(); ++w) retreat.points[w].velocities.clear();
+  auto a = std::make_unique<ActiveTrajectory>(retreat);
+  a->id = "watchdog-retreat";
+  a->indices = JointIndices(*robot_, retreat);
+  a->options.speed_scaling = 1.0;
+  a->options.progress_rate_hz = 50.0;
+  a->q_start = world_->JointPositions();
+  a->start_time = world_->time();
+  a->duration = a->sampler.duration();
+  a->retreat = true;
+  a->progress.id = a->id;
+  a->progress.joint_names = retreat.joint_names;
+  a->progress.duration = a->duration;
+  trajectory_ = std::move(a);
+  retreating_ = true;
+  path_history_.clear();
+}
+
+void RobotSim::UpdateGripperLocked(double& finger_force) {
+  const int finger = IndexOf(robot_->actuated_joints(), "finger_left");
+  if (finger < 0) return;
+  GripperState& g = *gripper_;
+  const double dt = world_->time_step();
+  const double p = world_->JointPositions()[finger];
+  const double v = world_->JointVelocities()[finger];
+  if (g.active) {
+    const double step = g.command.speed / 2 * dt;  // each finger moves at half the width rate
+    g.ramp =
+        g.ramp < g.target ? std::min(g.target, g.ramp + step) : std::max(g.target, g.ramp - step);
+  }
+  double force_limit = g.force_limit;
+  for (const ActiveFault& f : faults_) {
+    if (f.command.type == FaultType::kPartSlip && g.holding && world_->time() >= f.starts) {
+      // The grip weakens: to nothing for a drop, else to `magnitude` N (default 15 N), so the
+      // part slides in the fingers under its weight and inertia.
+      const double weak =
+          f.command.drop ? 0.0 : (f.command.magnitude > 0 ? f.command.magnitude : 15.0);
+      force_limit = std::min(force_limit, weak);
+    }
+  }
+  // Force-limited position servo of the finger (N along its axis).
+  const double kp = 2000.0, kd = 20.0;  // a light jaw: kd·dt/m stays well below 1
+  finger_force = std::clamp(kp * (g.ramp - p) - kd * v, -force_limit, force_limit);
+  g.measured_force = std::abs(finger_force);
+
+  // Contact of both fingers with the same part = held.
+  const model::Joint* left = robot_->FindJoint("finger_left");
+  const model::Joint* right = robot_->FindJoint("finger_right");
+  std::map<std::string, int> touching;
+  for (const Contact& c : world_->Contacts()) {
+    for (const auto* j : {left, right}) {
+      if (j == nullptr) continue;
+      const std::string link = "link:" + j->child_link;
+      if (c.body_a == link && c.body_b.rfind("part:", 0) == 0)
+        touching[c.body_b] |= j == left ? 1 : 2;
+      if (c.body_b == link && c.body_a.rfind("part:", 0) == 0)
+        touching[c.body_a] |= j == left ? 1 : 2;
+    }
+  }
+  bool both = false;
+  for (const auto& [part, mask] : touching) both |= mask == 3;
+  g.holding = both && g.command.action == GripperAction::kClose;
+
+  if (!g.active) return;
+  const double now = world_->time();
+  const bool at_target = std::abs(g.ramp - g.target) < 1e-9 && std::abs(p - g.target) < 5e-4;
+  g.stalled_for =
+      std::abs(v) < 2e-3 && std::abs(g.ramp - g.target) < 1e-9 ? g.stalled_for + dt : 0.0;
+  const bool stalled = g.stalled_for > 0.05;
+  if (at_target || stalled || now - g.started > 10.0) {
+    g.active = false;
+    GripperResult& r = g.result;
+    r.width = 2 * p;
+    r.force = g.measured_force;
+    r.duration = now - g.started;
+    r.sim_time = now;
+    r.object_held = g.holding;
+    if (g.command.action == GripperAction::kClose) {
+      r.outcome = g.holding ? GripperOutcome::kObjectGripped
+                            : (at_target ? GripperOutcome::kNoObject : GripperOutcome::kObstructed);
+    } else {
+      r.outcome = at_target ? GripperOutcome::kWidthReached : GripperOutcome::kObstructed;
+    }
+    ++g.generation;
+  }
+}
+
+}  // namespace cell::sim
