@@ -47,7 +47,8 @@ const SERVICES = [
   {
     id: 'robot-sim', bin: 'cell-robot-sim',
     own: ['cell.robot.v1.Robot', 'cell.sim.v1.SimControl'],
-    unimplemented: ['cell.robot.v1.Robot/GetJointState', 'cell.sim.v1.SimControl/Reset'],
+    // Every Robot and SimControl RPC is built (issue 3).
+    unimplemented: [],
     deps: {},
   },
   {
