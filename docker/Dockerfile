@@ -43,7 +43,7 @@ RUN rm -rf build run \
 # staged under /stage/share with the same relative paths as in the repo; the runtime images use
 # it as their working directory, so repo-relative paths in config/<id>.yaml resolve there.
 # Folders that do not exist (yet) are skipped.
-ARG CELL_DATA_DIRS="sim/assets"
+ARG CELL_DATA_DIRS="sim/assets sim/config"
 RUN mkdir -p /stage/share \
  && for d in ${CELL_DATA_DIRS}; do \
       if [ -d "$d" ]; then mkdir -p "/stage/share/$(dirname "$d")" && cp -a "$d" "/stage/share/$d"; fi; \
@@ -101,14 +101,15 @@ STOPSIGNAL SIGTERM
 
 FROM runtime-base AS robot-sim
 COPY --from=build /src/build/bin/cell-robot-sim /usr/local/bin/cell-robot-sim
-COPY config/robot-sim.yaml /etc/cell/robot-sim.yaml
+# Its config names the assets relative to itself (../sim/assets), so it sits beside them.
+COPY config/robot-sim.yaml /usr/share/cell/config/robot-sim.yaml
 RUN if ldd /usr/local/bin/cell-robot-sim /usr/local/bin/cellctl | grep 'not found'; then \
       echo 'runtime-base lacks the libraries above: add their Debian packages to RUNTIME_PACKAGES' >&2; exit 1; fi
 USER 10001:10001
 EXPOSE 50060 9107
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
   CMD ["cellctl", "health", "127.0.0.1:50060", "--timeout-ms", "3000"]
-ENTRYPOINT ["cell-robot-sim", "--config", "/etc/cell/robot-sim.yaml", "--grpc-address", "0.0.0.0:50060", "--metrics-address", "0.0.0.0:9107"]
+ENTRYPOINT ["cell-robot-sim", "--config", "/usr/share/cell/config/robot-sim.yaml", "--grpc-address", "0.0.0.0:50060", "--metrics-address", "0.0.0.0:9107"]
 
 FROM runtime-base AS calibration
 COPY --from=build /src/build/bin/cell-calibration /usr/local/bin/cell-calibration
