@@ -10,13 +10,6 @@
 namespace cell::sim {
 namespace {
 
-int IndexOf(const std::vector<std::string>& names, const std::string& name) {
-  for (size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 bool ValidId(const std::string& id) {
   if (id.size() > 64) return false;
   for (char c : id) {

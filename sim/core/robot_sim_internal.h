@@ -51,6 +51,14 @@ struct RobotSim::WalkState {
   WalkResult result;
 };
 
+/// Index of `name` in `names` (e.g. RobotModel::actuated_joints()), -1 when absent.
+inline int IndexOf(const std::vector<std::string>& names, const std::string& name) {
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 /// Interpolates x, y, yaw (and z) between two base poses with a smooth 0→1 profile s.
 Eigen::Isometry3d InterpolateBase(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double s);
 

@@ -7,17 +7,6 @@
 #include "sim/core/robot_sim_internal.h"
 
 namespace cell::sim {
-namespace {
-
-int IndexOf(const std::vector<std::string>& names, const std::string& name) {
-  for (size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-}  // namespace
-
 void RobotSim::UpdateMotionLocked(Eigen::VectorXd& q_des, Eigen::VectorXd& qd_des,
                                   Eigen::VectorXd& qdd_des) {
   if (trajectory_ == nullptr) return;

@@ -11,13 +11,6 @@
 namespace cell::sim {
 namespace {
 
-int IndexOf(const std::vector<std::string>& names, const std::string& name) {
-  for (size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 double Smooth(double s) {  // quintic 0→1 with zero velocity and acceleration at the ends
   s = std::clamp(s, 0.0, 1.0);
   return s * s * s * (10 + s * (-15 + 6 * s));
