@@ -321,6 +321,7 @@ absl::StatusOr<std::vector<std::string>> RobotSim::ClearFaults(const std::string
   if (!id.empty() && cleared.empty()) {
     return absl::NotFoundError(absl::StrCat("fault_id '", id, "' is not active or scheduled"));
   }
+  UpdateFaultsLocked();  // the safety inputs reflect the cleared faults at once
   return cleared;
 }
 

@@ -74,6 +74,58 @@ ExecutionProgress Execute(RobotSim& sim, const JointTrajectory& t, ExecutionOpti
   }
 }
 
+std::optional<JointTrajectory> CartesianMove(const model::RobotModel& robot,
+                                             const Eigen::VectorXd& q_now,
+                                             const std::vector<Eigen::Isometry3d>& waypoints,
+                                             double seconds_per_line, double step) {
+  std::vector<Eigen::VectorXd> qs;
+  std::vector<double> times;
+  Eigen::VectorXd q = q_now;
+  Eigen::Isometry3d from = *robot.ForwardKinematics(q_now, "tcp");
+  double t = 0.0;
+  for (const Eigen::Isometry3d& to : waypoints) {
+    const double length = (to.translation() - from.translation()).norm();
+    const double angle = Eigen::AngleAxisd(from.linear().transpose() * to.linear()).angle();
+    const int n = std::max(2, static_cast<int>(std::ceil(std::max(length / step, angle / 0.1))));
+    const Eigen::Quaterniond qa(from.linear()), qb(to.linear());
+    for (int k = 1; k <= n; ++k) {
+      const double s = static_cast<double>(k) / n;
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.translation() = (1 - s) * from.translation() + s * to.translation();
+      X.linear() = qa.slerp(s, qb).toRotationMatrix();
+      auto solved = SolveIk(robot, X, q);
+      if (!solved) return std::nullopt;
+      q = *solved;
+      qs.push_back(q);
+      // Timing along each line: u = (1 - cos(πs)) / 2 over the evenly spaced points, so the
+      // points are denser in time (the arm faster) near a line's ends.
+      const double u = 0.5 - 0.5 * std::cos(M_PI * s);
+      times.push_back(t + seconds_per_line * u);
+    }
+    t += seconds_per_line;
+    from = to;
+  }
+  JointTrajectory traj = ArmMove(robot, q_now, {q_now}, 1.0);
+  traj.points.resize(1);
+  const std::vector<int> arm = ArmIndices(robot);
+  for (size_t i = 0; i < qs.size(); ++i) {
+    TrajectoryPoint p;
+    p.time_from_start = times[i];
+    for (int j : arm) p.positions.push_back(qs[i][j]);
+    if (i + 1 == qs.size()) p.velocities.assign(arm.size(), 0.0);
+    traj.points.push_back(p);
+  }
+  // Drop points that are not strictly later (a line's end is the next line's start).
+  std::vector<TrajectoryPoint> kept = {traj.points.front()};
+  for (size_t i = 1; i < traj.points.size(); ++i) {
+    if (traj.points[i].time_from_start > kept.back().time_from_start + 1e-6) {
+      kept.push_back(traj.points[i]);
+    }
+  }
+  traj.points = kept;
+  return traj;
+}
+
 std::optional<Eigen::VectorXd> SolveIk(const model::RobotModel& robot,
                                        const Eigen::Isometry3d& target,
                                        const Eigen::VectorXd& seed) {

@@ -55,4 +55,12 @@ std::optional<Eigen::VectorXd> SolveIk(const model::RobotModel& robot,
                                        const Eigen::Isometry3d& X_base_tcp,
                                        const Eigen::VectorXd& seed);
 
+/// A trajectory of the arm along straight TCP lines through `X_base_tcp_waypoints` (each line
+/// cut into steps of at most `step` m, IK at every step seeded by the previous one), taking
+/// `seconds_per_line` per line. nullopt when a step has no IK.
+std::optional<JointTrajectory> CartesianMove(const model::RobotModel& robot,
+                                             const Eigen::VectorXd& q_now,
+                                             const std::vector<Eigen::Isometry3d>& waypoints,
+                                             double seconds_per_line, double step = 0.03);
+
 }  // namespace cell::sim::testing
