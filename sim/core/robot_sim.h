@@ -167,9 +167,11 @@ class RobotSim {
 
   // Ground truth (robot_sim_truth.cc).
   GroundTruth TruthLocked() const;
-  PartLocationKind ClassifyLocked(const PartBody& part, bool* seated, double* seat_pos_error,
-                                  double* seat_rot_error) const;
-  bool PartHeldLocked(int part_id) const;
+  /// `held`: the parts between both jaws (HeldPartsLocked()).
+  PartLocationKind ClassifyLocked(const PartBody& part, const std::set<int>& held, bool* seated,
+                                  double* seat_pos_error, double* seat_rot_error) const;
+  /// Ids of the parts both jaws touch in the last step's contacts.
+  std::set<int> HeldPartsLocked() const;
 
   absl::Status ResetLocked(const ResetCommand& command);
 

@@ -211,23 +211,8 @@ void RobotSim::UpdateGripperLocked(double& finger_force) {
   finger_force = std::clamp(kp * (g.ramp - p) - kd * v, -force_limit, force_limit);
   g.measured_force = std::abs(finger_force);
 
-  // Contact of both fingers with the same part = held.
-  const model::Joint* left = robot_->FindJoint("finger_left");
-  const model::Joint* right = robot_->FindJoint("finger_right");
-  std::map<std::string, int> touching;
-  for (const Contact& c : world_->Contacts()) {
-    for (const auto* j : {left, right}) {
-      if (j == nullptr) continue;
-      const std::string link = "link:" + j->child_link;
-      if (c.body_a == link && c.body_b.rfind("part:", 0) == 0)
-        touching[c.body_b] |= j == left ? 1 : 2;
-      if (c.body_b == link && c.body_a.rfind("part:", 0) == 0)
-        touching[c.body_a] |= j == left ? 1 : 2;
-    }
-  }
-  bool both = false;
-  for (const auto& [part, mask] : touching) both |= mask == 3;
-  g.holding = both && g.command.action == GripperAction::kClose;
+  // Contact of both jaws with the same part = held.
+  g.holding = !HeldPartsLocked().empty() && g.command.action == GripperAction::kClose;
 
   if (!g.active) return;
   const double now = world_->time();

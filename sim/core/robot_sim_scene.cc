@@ -117,28 +117,34 @@ CameraModel RobotSim::TrueCameraLocked() const {
   return c;
 }
 
-bool RobotSim::PartHeldLocked(int part_id) const {
+std::set<int> RobotSim::HeldPartsLocked() const {
+  std::set<int> held;
   const model::Joint* left = robot_->FindJoint("finger_left");
   const model::Joint* right = robot_->FindJoint("finger_right");
-  if (left == nullptr || right == nullptr) return false;
-  const std::string part = absl::StrCat("part:", part_id);
-  int mask = 0;
+  if (left == nullptr || right == nullptr) return held;
+  const std::string left_link = "link:" + left->child_link;
+  const std::string right_link = "link:" + right->child_link;
+  std::map<int, int> mask;  // part id -> 1 left jaw, 2 right jaw
   for (const Contact& c : world_->Contacts()) {
-    const std::string* other = c.body_a == part   ? &c.body_b
-                               : c.body_b == part ? &c.body_a
-                                                  : nullptr;
-    if (other == nullptr) continue;
-    if (*other == "link:" + left->child_link) mask |= 1;
-    if (*other == "link:" + right->child_link) mask |= 2;
+    for (const auto& [jaw, other] :
+         {std::pair{&c.body_a, &c.body_b}, std::pair{&c.body_b, &c.body_a}}) {
+      if (other->rfind("part:", 0) != 0) continue;
+      const int id = std::atoi(other->c_str() + 5);
+      if (*jaw == left_link) mask[id] |= 1;
+      if (*jaw == right_link) mask[id] |= 2;
+    }
   }
-  return mask == 3;
+  for (const auto& [id, m] : mask) {
+    if (m == 3) held.insert(id);
+  }
+  return held;
 }
 
-PartLocationKind RobotSim::ClassifyLocked(const PartBody& b, bool* seated, double* pe,
-                                          double* re) const {
+PartLocationKind RobotSim::ClassifyLocked(const PartBody& b, const std::set<int>& held,
+                                          bool* seated, double* pe, double* re) const {
   *seated = false;
   *pe = *re = 0.0;
-  if (PartHeldLocked(b.id)) return PartLocationKind::kGripper;
+  if (held.count(b.id) > 0) return PartLocationKind::kGripper;
   const Eigen::Vector3d p = b.X_W_part.translation();
   const model::PartType* type = nullptr;
   for (const PartRecord& r : part_records_) {
@@ -182,6 +188,7 @@ GroundTruth RobotSim::TruthLocked() const {
   g.collision_pairs.assign(collision_pairs_.begin(), collision_pairs_.end());
   std::map<int, PartBody> bodies;
   for (const PartBody& b : world_->Parts()) bodies[b.id] = b;
+  const std::set<int> held = HeldPartsLocked();
   const Eigen::Isometry3d X_W_tcp =
       g.X_W_base * *robot_->ForwardKinematics(world_->JointPositions(), "tcp");
   for (const PartRecord& r : part_records_) {
@@ -194,7 +201,8 @@ GroundTruth RobotSim::TruthLocked() const {
     } else {
       const PartBody& b = bodies.at(r.body);
       t.X_W_part = b.X_W_part;
-      t.location = ClassifyLocked(b, &t.seated, &t.seat_position_error, &t.seat_rotation_error);
+      t.location =
+          ClassifyLocked(b, held, &t.seated, &t.seat_position_error, &t.seat_rotation_error);
       if (t.location == PartLocationKind::kGripper) t.X_tcp_part = X_W_tcp.inverse() * b.X_W_part;
     }
     g.parts.push_back(t);

@@ -240,22 +240,21 @@ void RobotSim::StepLocked() {
 
   // Bookkeeping every 10 ms: deliveries off the conveyor's end, machined parts, collisions.
   if (std::fmod(t, 0.01) < dt) {
+    std::map<int, PartBody> bodies;
+    for (const PartBody& b : world_->Parts()) bodies[b.id] = b;
+    const std::set<int> held = HeldPartsLocked();
     for (PartRecord& r : part_records_) {
-      if (r.body < 0) continue;
+      auto it = bodies.find(r.body);
+      if (r.body < 0 || it == bodies.end()) continue;
       bool seated = false;
       double pe = 0, re = 0;
-      for (const PartBody& b : world_->Parts()) {
-        if (b.id != r.body) continue;
-        const PartLocationKind where = ClassifyLocked(b, &seated, &pe, &re);
-        if (where == PartLocationKind::kDelivered) {
-          world_->RemovePart(r.body);
-          r.body = -1;
-          r.delivered = true;
-        } else if (where == PartLocationKind::kFixture &&
-                   machine_.machining() == Machining::kDone) {
-          r.machined = true;
-        }
-        break;
+      const PartLocationKind where = ClassifyLocked(it->second, held, &seated, &pe, &re);
+      if (where == PartLocationKind::kDelivered) {
+        world_->RemovePart(r.body);
+        r.body = -1;
+        r.delivered = true;
+      } else if (where == PartLocationKind::kFixture && machine_.machining() == Machining::kDone) {
+        r.machined = true;
       }
     }
     for (const Contact& c : world_->Contacts()) {
