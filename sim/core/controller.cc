@@ -122,13 +122,6 @@ Eigen::VectorXd JointController::EffectiveInertia(const Eigen::VectorXd& q) cons
   return I;
 }
 
-Eigen::VectorXd JointController::GravityTorques(const Eigen::VectorXd& q,
-                                                const Eigen::Isometry3d& X_W_base) const {
-  Eigen::VectorXd g;
-  Compute(q, X_W_base, nullptr, &g);
-  return g;
-}
-
 Eigen::VectorXd JointController::Command(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                                          const Eigen::VectorXd& q_des,
                                          const Eigen::VectorXd& qd_des,

@@ -55,8 +55,6 @@ class JointController {
   Eigen::VectorXd PlantTorques(const Eigen::VectorXd& qd,
                                const Eigen::VectorXd& damping_factors) const;
 
-  /// Gravity torque of the robot's links at q.
-  Eigen::VectorXd GravityTorques(const Eigen::VectorXd& q, const Eigen::Isometry3d& X_W_base) const;
 
   /// Installs (or removes, with nullopt) the identified friction model, one per joint.
   void SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model);
