@@ -55,7 +55,6 @@ class JointController {
   Eigen::VectorXd PlantTorques(const Eigen::VectorXd& qd,
                                const Eigen::VectorXd& damping_factors) const;
 
-
   /// Installs (or removes, with nullopt) the identified friction model, one per joint.
   void SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model);
   bool has_dynamics_model() const { return dynamics_.has_value(); }
