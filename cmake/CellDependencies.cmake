@@ -29,3 +29,17 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 # Double-precision Bullet (BT_USE_DOUBLE_PRECISION comes with its flags), for determinism and
 # millimetre-scale contacts far from the origin.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+
+# Motion planning: OMPL (sampling planners), FCL (exact collision), octomap (occupancy).
+find_package(fcl 0.7 CONFIG REQUIRED)
+find_package(octomap CONFIG REQUIRED)
+find_package(ompl CONFIG REQUIRED)
+find_package(Boost REQUIRED COMPONENTS serialization filesystem system)
+if(NOT TARGET cell_ompl)
+  # Debian's omplConfig.cmake defines variables only; wrap them in one imported target.
+  add_library(cell_ompl INTERFACE IMPORTED GLOBAL)
+  target_include_directories(cell_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(cell_ompl INTERFACE ${OMPL_LIBRARIES} Boost::serialization
+                                            Boost::filesystem Boost::system)
+  add_library(cell::ompl ALIAS cell_ompl)
+endif()

@@ -70,7 +70,8 @@ ARG RUNTIME_PACKAGES="\
  libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-segmentation1.13 libpcl-surface1.13 \
  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 \
  libopencv-features2d406 libopencv-flann406 libopencv-contrib406 \
- libompl16 libfcl0.7 libccd2 liboctomap1.9 libassimp5 \
+ libompl16 libfcl0.7 libccd2 liboctomap1.9 libassimp5 libtinyxml2-9 \
+ libboost-serialization1.74.0 libboost-filesystem1.74.0 \
  libbullet3.24 libbullet-extras3.24 libembree3-3 libceres3 \
  liburdfdom-model3.0 liburdfdom-world3.0 liburdfdom-sensor3.0 liborocos-kdl1.5 libkdl-parser1d \
  libapriltag3 libpaho-mqtt1.3 libpaho-mqttpp3-1"
@@ -126,14 +127,16 @@ ENTRYPOINT ["cell-calibration", "--config", "/etc/cell/calibration.yaml", "--grp
 
 FROM runtime-base AS motion
 COPY --from=build /src/build/bin/cell-motion /usr/local/bin/cell-motion
-COPY config/motion.yaml /etc/cell/motion.yaml
+# Its config names the robot, cell and parts relative to itself (../sim/assets), so it sits
+# beside them.
+COPY config/motion.yaml /usr/share/cell/config/motion.yaml
 RUN if ldd /usr/local/bin/cell-motion /usr/local/bin/cellctl | grep 'not found'; then \
       echo 'runtime-base lacks the libraries above: add their Debian packages to RUNTIME_PACKAGES' >&2; exit 1; fi
 USER 10001:10001
 EXPOSE 50054 9104
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
   CMD ["cellctl", "health", "127.0.0.1:50054", "--timeout-ms", "3000"]
-ENTRYPOINT ["cell-motion", "--config", "/etc/cell/motion.yaml", "--grpc-address", "0.0.0.0:50054", "--metrics-address", "0.0.0.0:9104"]
+ENTRYPOINT ["cell-motion", "--config", "/usr/share/cell/config/motion.yaml", "--grpc-address", "0.0.0.0:50054", "--metrics-address", "0.0.0.0:9104"]
 
 FROM runtime-base AS perception
 COPY --from=build /src/build/bin/cell-perception /usr/local/bin/cell-perception

@@ -26,3 +26,6 @@ cell_script_test(format_test LABELS unit
   COMMAND bash ${root}/tests/format_test.sh ${root})
 cell_script_test(core_dependency_check_test LABELS unit
   COMMAND bash ${root}/tests/cmake/core_check_test.sh ${root})
+cell_script_test(motion_bench_test LABELS integration
+  COMMAND bash ${root}/tests/integration/motion_bench_test.sh ${root} ${bin})
+set_tests_properties(motion_bench_test PROPERTIES SKIP_RETURN_CODE 77)

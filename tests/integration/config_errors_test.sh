@@ -37,6 +37,17 @@ for s in "${services[@]}"; do
   expect_exit2 "$s missing config file" "$tmp/missing.yaml" "$exe" --config "$tmp/missing.yaml"
   if ! "$exe" --help >/dev/null 2>&1; then echo "FAIL $s --help does not exit 0"; fail=1; fi
 done
+# Service-specific keys of cell-motion.
+motion="$bin/cell-motion"
+expect_exit2 "motion bad planner" "'planner'" "$motion" --config "$root/config/motion.yaml" \
+  --planner astar
+expect_exit2 "motion negative padding" "'default_padding'" "$motion" \
+  --config "$root/config/motion.yaml" --default-padding=-0.01
+expect_exit2 "motion bad nested key" "'cartesian.max_step'" env CELL_CARTESIAN_MAX_STEP=1 \
+  "$motion" --config "$root/config/motion.yaml"
+sed -e "s#: \.\./#: $root/#" -e 's#^urdf: .*#urdf: no/such/robot.urdf#' "$root/config/motion.yaml" \
+  > "$tmp/motion-urdf.yaml"
+expect_exit2 "motion missing urdf" "'urdf'" "$motion" --config "$tmp/motion-urdf.yaml"
 # Nothing may have started listening: no ready file, no process left.
 if pgrep -f "$tmp" >/dev/null; then echo "FAIL: a service is still running"; fail=1; fi
 [ $fail -eq 0 ] && echo "config_errors_test: all passed"

@@ -1,5 +1,8 @@
-cell_cc_binary(NAME cell-bench SRCS main.cc report.cc rpc_suite.cc sim_suite.cc
-  DEPS cell::common_grpc cell::sim_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+cell_cc_binary(NAME cell-bench
+  SRCS main.cc report.cc rpc_suite.cc sim_suite.cc mbm_suite.cc mbm_problems.cc motion_suite.cc
+       motion_problems.cc
+  DEPS cell::common_grpc cell::sim_core cell::motion_core cell::ompl CLI11::CLI11
+       nlohmann_json::nlohmann_json)
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME cell_bench_report_test SRCS report_test.cc report.cc
     DEPS cell::common_core nlohmann_json::nlohmann_json absl::status)

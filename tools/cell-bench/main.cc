@@ -8,18 +8,18 @@
 namespace {
 
 // Suites of bench.md that later issues build; asking for one says so instead of measuring a stub.
-const std::map<std::string, std::string> kPlanned = {
-    {"mbm", "motion planning (issue 4)"},    {"motion", "motion planning (issue 4)"},
-    {"pose", "perception (issue 5)"},        {"perception", "perception (issue 5)"},
-    {"grasp", "grasp planning (issue 6)"},   {"cycle", "the cell supervisor (issue 7)"},
-    {"calibration", "calibration (issue 8)"}};
+const std::map<std::string, std::string> kPlanned = {{"pose", "perception (issue 5)"},
+                                                     {"perception", "perception (issue 5)"},
+                                                     {"grasp", "grasp planning (issue 6)"},
+                                                     {"cycle", "the cell supervisor (issue 7)"},
+                                                     {"calibration", "calibration (issue 8)"}};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc >= 2 && kPlanned.count(argv[1]) > 0) {
     std::cerr << "cell-bench: suite '" << argv[1] << "' is not built yet: it comes with "
-              << kPlanned.at(argv[1]) << ". Available suites: rpc, sim\n";
+              << kPlanned.at(argv[1]) << ". Available suites: rpc, sim, mbm, motion\n";
     return 2;
   }
   CLI::App app(
@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
       cell::bench::AddRpcSuite);
   add("sim", "simulator: real-time factor, RGB-D render time, determinism",
       cell::bench::AddSimSuite);
+  add("mbm", "motion planning on MotionBenchMaker problems, against OMPL RRTConnect + FCL",
+      cell::bench::AddMbmSuite);
+  add("motion", "motion planning of the cell's own motions (bin, fixture, conveyor, door)",
+      cell::bench::AddMotionSuite);
   std::string planned;
   for (const auto& [name, what] : kPlanned) planned += "  " + name + ": " + what + "\n";
   app.footer("Suites still to come:\n" + planned);

@@ -21,5 +21,7 @@ using SuiteRun = std::function<int(const CommonOptions&, Report&)>;
 /// Adds the rpc suite's subcommand to `app`; returns its run function (filled at parse time).
 SuiteRun AddRpcSuite(CLI::App& suite);
 SuiteRun AddSimSuite(CLI::App& suite);
+SuiteRun AddMbmSuite(CLI::App& suite);
+SuiteRun AddMotionSuite(CLI::App& suite);
 
 }  // namespace cell::bench

@@ -60,7 +60,8 @@ const SERVICES = [
   {
     id: 'motion', bin: 'cell-motion',
     own: ['cell.motion.v1.MotionPlanner'],
-    unimplemented: ['cell.motion.v1.MotionPlanner/PlanToJoints'],
+    // Every MotionPlanner RPC is built (issue 4).
+    unimplemented: [],
     deps: {},
   },
   {

@@ -1,0 +1,270 @@
+#include "services/motion/core/motion_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "services/common/core/status_macros.h"
+#include "services/motion/core/planner_impl.h"
+
+namespace cell::motion {
+
+using internal::Clock;
+using internal::Problem;
+using internal::Since;
+
+const char* OutcomeName(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::kSuccess:
+      return "SUCCESS";
+    case Outcome::kNoIk:
+      return "NO_IK";
+    case Outcome::kStartInCollision:
+      return "START_IN_COLLISION";
+    case Outcome::kGoalInCollision:
+      return "GOAL_IN_COLLISION";
+    case Outcome::kNoPath:
+      return "NO_PATH";
+    case Outcome::kSingular:
+      return "SINGULAR";
+    case Outcome::kCartesianCollision:
+      return "CARTESIAN_COLLISION";
+    case Outcome::kTimeout:
+      return "TIMEOUT";
+    case Outcome::kValidationFailed:
+      return "VALIDATION_FAILED";
+    case Outcome::kTimeParameterizationFailed:
+      return "TIME_PARAMETERIZATION_FAILED";
+  }
+  return "UNKNOWN";
+}
+
+MotionPlanner::MotionPlanner(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+MotionPlanner::~MotionPlanner() = default;
+
+const std::vector<std::string>& MotionPlanner::joint_names() const {
+  return impl_->robot->actuated_joints();
+}
+const MotionPlannerConfig& MotionPlanner::config() const { return impl_->config; }
+
+absl::StatusOr<std::unique_ptr<MotionPlanner>> MotionPlanner::Create(
+    const MotionPlannerConfig& config) {
+  auto impl = std::make_unique<Impl>();
+  impl->config = config;
+  CELL_ASSIGN_OR_RETURN(model::RobotModel robot,
+                        model::RobotModel::Load(config.urdf_path, config.limits_path));
+  impl->robot = std::make_unique<model::RobotModel>(std::move(robot));
+  CELL_ASSIGN_OR_RETURN(Kinematics kinematics, Kinematics::Create(*impl->robot));
+  impl->kinematics = std::make_unique<Kinematics>(std::move(kinematics));
+  std::vector<std::pair<std::string, std::string>> disabled;
+  if (!config.srdf_path.empty()) {
+    CELL_ASSIGN_OR_RETURN(Srdf srdf, LoadSrdf(config.srdf_path, *impl->robot));
+    impl->kinematics->AddGroups(srdf.groups, srdf.group_tips);
+    disabled = srdf.disabled_collisions;
+    impl->srdf = std::move(srdf);
+  }
+  CELL_ASSIGN_OR_RETURN(RobotCollisionModel collision,
+                        RobotCollisionModel::Create(*impl->robot, disabled));
+  impl->collision_model = std::make_unique<RobotCollisionModel>(std::move(collision));
+  if (!config.cell_path.empty()) {
+    CELL_ASSIGN_OR_RETURN(model::CellDescription cell,
+                          model::LoadCellDescription(config.cell_path));
+    impl->cell = std::move(cell);
+  }
+  if (!config.parts_path.empty()) {
+    CELL_ASSIGN_OR_RETURN(model::PartLibrary parts, model::PartLibrary::Load(config.parts_path));
+    impl->parts = std::move(parts);
+  }
+  if (auto gripper = impl->kinematics->Group("gripper"); gripper.ok()) {
+    for (int j : *gripper) {
+      const model::Joint* joint = impl->robot->FindJoint(impl->robot->actuated_joints()[j]);
+      if (joint != nullptr && joint->type == model::JointType::kPrismatic) {
+        impl->gripper_joints.push_back(j);
+      }
+    }
+  }
+  {
+    std::set<std::string> fixed{impl->robot->root_link()};
+    for (const model::Joint& j : impl->robot->joints()) {  // tree order: parents first
+      if (j.type == model::JointType::kFixed && fixed.count(j.parent_link)) {
+        fixed.insert(j.child_link);
+      }
+    }
+    impl->root_fixed_links.assign(fixed.begin(), fixed.end());
+  }
+  return std::unique_ptr<MotionPlanner>(new MotionPlanner(std::move(impl)));
+}
+
+absl::StatusOr<Plan> MotionPlanner::PlanToJoints(const PlanToJointsRequest& request) const {
+  CELL_ASSIGN_OR_RETURN(
+      Problem problem,
+      internal::BuildProblem(*impl_, request.group, request.start, request.scene, request.options));
+  CELL_ASSIGN_OR_RETURN(Eigen::VectorXd goal,
+                        internal::GroupPositions(*impl_, problem.group, request.goal, "goal"));
+  problem.timeout_s = problem.timeout_s;
+  Plan plan;
+  plan.timing.setup_s = Since(problem.t0);
+  if (internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal, "move", &plan)) {
+    plan.outcome = Outcome::kSuccess;
+  } else {
+    plan.failed_segment.clear();
+  }
+  internal::FinishPlan(problem, &plan);
+  return plan;
+}
+
+absl::StatusOr<Plan> MotionPlanner::PlanToPose(const PlanToPoseRequest& request) const {
+  CELL_ASSIGN_OR_RETURN(
+      Problem problem,
+      internal::BuildProblem(*impl_, request.group, request.start, request.scene, request.options));
+  CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(*impl_, request.tip_link, "tip_link"));
+  if (!(request.position_tolerance >= 0) || !(request.rotation_tolerance >= 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("position_tolerance = %g and rotation_tolerance = %g must be >= 0",
+                        request.position_tolerance, request.rotation_tolerance));
+  }
+  Plan plan;
+  plan.timing.setup_s = Since(problem.t0);
+  const auto tik = Clock::now();
+  Contact contact;
+  bool any = false;
+  auto goal =
+      internal::NearestIk(*impl_, problem, problem.q_start, tip, request.X_base_tip,
+                          request.position_tolerance, request.rotation_tolerance, &contact, &any);
+  plan.timing.ik_s = Since(tik);
+  if (!goal) {
+    if (any) {
+      plan.outcome = Outcome::kGoalInCollision;
+      plan.contact = contact;
+      plan.reason = "every IK solution collides: " + internal::DescribeContact(contact);
+    } else {
+      plan.outcome = Outcome::kNoIk;
+      const Eigen::Vector3d p = request.X_base_tip.translation();
+      plan.reason = absl::StrFormat(
+          "no IK solution within the joint limits for %s at [%.3f, "
+          "%.3f, %.3f] m",
+          impl_->robot->links()[tip].name, p.x(), p.y(), p.z());
+    }
+  } else {
+    Eigen::VectorXd goal_group(problem.group.size());
+    for (size_t i = 0; i < problem.group.size(); ++i) goal_group[i] = (*goal)[problem.group[i]];
+    if (internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal_group, "move", &plan)) {
+      plan.outcome = Outcome::kSuccess;
+    }
+    plan.failed_segment.clear();
+  }
+  internal::FinishPlan(problem, &plan);
+  return plan;
+}
+
+absl::StatusOr<Plan> MotionPlanner::PlanCartesian(const PlanCartesianRequest& request,
+                                                  double* fraction) const {
+  CELL_ASSIGN_OR_RETURN(
+      Problem problem,
+      internal::BuildProblem(*impl_, request.group, request.start, request.scene, request.options));
+  CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(*impl_, request.tip_link, "tip_link"));
+  if (request.waypoints.empty()) return absl::InvalidArgumentError("waypoints is empty");
+  const CartesianOptions& c = request.cartesian;
+  for (const auto& [value, field] :
+       {std::pair{c.max_step, "cartesian.max_step"},
+        std::pair{c.max_rotation_step, "cartesian.max_rotation_step"},
+        std::pair{c.min_manipulability, "cartesian.min_manipulability"},
+        std::pair{c.max_joint_step, "cartesian.max_joint_step"},
+        std::pair{request.max_contact_force, "max_contact_force"}}) {
+    if (!std::isfinite(value) || value < 0) {
+      return absl::InvalidArgumentError(absl::StrFormat("%s = %g must be >= 0", field, value));
+    }
+  }
+  Plan plan;
+  plan.timing.setup_s = Since(problem.t0);
+  double reached = 0.0;
+  const SegmentKind kind =
+      request.max_contact_force > 0 ? SegmentKind::kCompliant : SegmentKind::kCartesian;
+  if (internal::PlanCartesianSegment(*impl_, problem, problem.q_start, tip, request.waypoints,
+                                     request.cartesian, "cartesian", kind,
+                                     request.max_contact_force, &plan, &reached)) {
+    plan.outcome = Outcome::kSuccess;
+  }
+  plan.failed_segment.clear();
+  if (fraction != nullptr) *fraction = reached;
+  internal::FinishPlan(problem, &plan);
+  return plan;
+}
+
+absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest& request) const {
+  const auto t0 = Clock::now();
+  const Kinematics& k = *impl_->kinematics;
+  auto group = k.Group(request.group);
+  if (!group.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("group = \"", request.group, "\": ", group.status().message()));
+  }
+  if (request.targets.empty()) return absl::InvalidArgumentError("targets is empty");
+  CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(*impl_, request.tip_link, "tip_link"));
+  PlanningOptions options;
+  SceneIn scene;
+  if (request.scene) scene = *request.scene;
+  Problem problem;
+  if (request.scene) {
+    CELL_ASSIGN_OR_RETURN(
+        problem, internal::BuildProblem(*impl_, request.group, request.seed, scene, options));
+  } else {
+    // Kinematics only: a scene-free problem (no checker).
+    SceneIn empty;
+    empty.X_world_base = Eigen::Isometry3d::Identity();
+    MotionPlanner::Impl bare_impl_view;  // unused: keeps the interface uniform
+    (void)bare_impl_view;
+    CELL_ASSIGN_OR_RETURN(
+        problem, internal::BuildProblem(*impl_, request.group, request.seed, empty, options));
+  }
+  ComputeIkResult out;
+  out.joint_names = problem.group_names;
+  std::optional<internal::StateChecker> exact;
+  if (request.scene) exact.emplace(internal::ExactChecker(*impl_, problem, problem.q_start));
+  for (size_t t = 0; t < request.targets.size(); ++t) {
+    const IkTargetIn& target = request.targets[t];
+    if (!(target.position_tolerance >= 0) || !(target.rotation_tolerance >= 0)) {
+      return absl::InvalidArgumentError(absl::StrFormat("targets[%d]: tolerances must be >= 0", t));
+    }
+    IkOptions ik;
+    ik.position_tolerance = target.position_tolerance > 0 ? target.position_tolerance : 1e-4;
+    ik.rotation_tolerance = target.rotation_tolerance > 0 ? target.rotation_tolerance : 1e-3;
+    ik.restarts =
+        static_cast<int>(request.restarts > 0 ? request.restarts : impl_->config.ik_restarts);
+    ik.max_solutions = static_cast<int>(std::max<uint32_t>(1, request.max_solutions));
+    ik.seed = impl_->config.seed + t;
+    IkResultOut result;
+    bool any = false;
+    if (exact) {
+      ik.accept = [&](const Eigen::VectorXd& q) {
+        any = true;
+        Contact c;
+        if (exact->IsFreeFull(q, &c)) return true;
+        result.contact = c;
+        return false;
+      };
+    }
+    auto solutions = SolveIk(k, problem.group, tip, target.X_base_tip, problem.q_start, ik);
+    for (const IkSolution& s : solutions) {
+      IkSolutionOut o;
+      for (int qi : problem.group) o.positions.push_back(s.q[qi]);
+      o.manipulability = s.manipulability;
+      o.distance_from_seed = s.distance_from_seed;
+      o.position_error = s.position_error;
+      o.rotation_error = s.rotation_error;
+      result.solutions.push_back(std::move(o));
+    }
+    result.outcome = !solutions.empty() ? Outcome::kSuccess
+                     : any              ? Outcome::kGoalInCollision
+                                        : Outcome::kNoIk;
+    if (result.outcome != Outcome::kGoalInCollision) result.contact = Contact{};
+    out.results.push_back(std::move(result));
+  }
+  out.compute_time_s = Since(t0);
+  return out;
+}
+
+}  // namespace cell::motion

@@ -1,0 +1,131 @@
+#pragma once
+// Internal: the MotionPlanner's immutable model and the per-request problem it builds (group,
+// start state, scene, collision checker, limits), shared by the files implementing the RPCs.
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "services/common/model/cell_description.h"
+#include "services/common/model/part_library.h"
+#include "services/common/model/robot_model.h"
+#include "services/motion/core/collision_checker.h"
+#include "services/motion/core/ik.h"
+#include "services/motion/core/kinematics.h"
+#include "services/motion/core/motion_planner.h"
+#include "services/motion/core/robot_collision_model.h"
+#include "services/motion/core/srdf.h"
+#include "services/motion/core/state_checker.h"
+#include "services/motion/core/time_parameterization.h"
+
+namespace cell::motion {
+
+struct MotionPlanner::Impl {
+  MotionPlannerConfig config;
+  std::unique_ptr<model::RobotModel> robot;
+  std::unique_ptr<Kinematics> kinematics;
+  std::unique_ptr<RobotCollisionModel> collision_model;
+  std::optional<model::CellDescription> cell;
+  std::optional<model::PartLibrary> parts;
+  std::optional<Srdf> srdf;
+  std::vector<int> gripper_joints;  ///< q indices of the "gripper" group (prismatic fingers)
+  /// Links that no joint moves (the walking base): they stand on the floor, so their contact
+  /// with the cell's floor solids is allowed.
+  std::vector<std::string> root_fixed_links;
+};
+
+namespace internal {
+
+using Clock = std::chrono::steady_clock;
+inline double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Everything one planning request needs, built and checked from the request.
+struct Problem {
+  std::vector<int> group;
+  std::vector<std::string> group_names;
+  Eigen::VectorXd q_start;  ///< full actuated q
+  Eigen::VectorXd v_start;  ///< group velocities (zero when at rest)
+  SceneGeometry scene;
+  std::unique_ptr<CollisionChecker> checker;
+  KinematicLimits limits;  ///< group, scaled
+  double validation_step = 0.005;
+  double timeout_s = 1.0;
+  uint64_t seed = 1;
+  PlannerKind planner = PlannerKind::kRrtConnect;
+  bool skip_smoothing = false;
+  std::function<bool()> stop;
+  Clock::time_point t0;
+  Eigen::Isometry3d X_world_base = Eigen::Isometry3d::Identity();
+};
+
+/// Checks and converts a request's group, start state, scene and options.
+absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std::string& group,
+                                     const JointStateIn& start, const SceneIn& scene,
+                                     const PlanningOptions& options);
+
+/// Group positions from a named joint state covering the group (field path for errors).
+absl::StatusOr<Eigen::VectorXd> GroupPositions(const MotionPlanner::Impl& impl,
+                                               const std::vector<int>& group,
+                                               const JointStateIn& state, const std::string& field);
+
+/// Index of a link or frame ("" means "tcp"), INVALID_ARGUMENT naming `field`.
+absl::StatusOr<int> TipLink(const MotionPlanner::Impl& impl, const std::string& name,
+                            const std::string& field);
+
+/// Converts scene geometry and builds the checker (INVALID_ARGUMENT for bad input).
+absl::StatusOr<SceneGeometry> BuildScene(const MotionPlanner::Impl& impl, const SceneIn& scene,
+                                         Eigen::Isometry3d* X_world_base);
+absl::Status AttachObject(const MotionPlanner::Impl& impl, const AttachedIn& in,
+                          const std::string& field, SceneGeometry* scene);
+
+/// State checkers over the problem's group: exact (unpadded) and search (padded).
+StateChecker ExactChecker(const MotionPlanner::Impl& impl, const Problem& problem,
+                          const Eigen::VectorXd& q_template);
+StateChecker SearchChecker(const MotionPlanner::Impl& impl, const Problem& problem,
+                           const Eigen::VectorXd& q_template);
+
+/// "link arm_link_5 with fence_post_3, 4.1 mm".
+std::string DescribeContact(const Contact& contact);
+
+/// Time-parameterizes a group path (FREE: few waypoints with blends; CARTESIAN: dense) and
+/// validates the result against the exact geometry at the problem's validation step. Falls
+/// back to smaller blends, then to stopping at every waypoint, when a blended corner collides.
+/// On failure sets plan outcome/reason.
+bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
+                 const Eigen::VectorXd& q_template, const std::vector<Eigen::VectorXd>& path,
+                 PathKind kind, const std::string& name, SegmentKind segment_kind, Plan* plan,
+                 Segment* segment);
+
+/// Free-space segment from the problem's start (q_template carries the other joints) to a
+/// group goal; validates start and goal first. Adds the segment to `plan` or sets its outcome.
+bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
+                     const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
+                     const std::string& name, Plan* plan);
+
+/// Cartesian straight-line segment(s) from q_from_full through the waypoints. `fraction`
+/// reached is reported. Adds the segment or sets the outcome.
+bool PlanCartesianSegment(const MotionPlanner::Impl& impl, const Problem& problem,
+                          const Eigen::VectorXd& q_from_full, int tip,
+                          const std::vector<Eigen::Isometry3d>& waypoints,
+                          const CartesianOptions& options, const std::string& name,
+                          SegmentKind kind, double max_contact_force, Plan* plan, double* fraction);
+
+/// IK for a pose nearest `seed_full`, collision-free in the problem's scene.
+std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,
+                                         const Eigen::VectorXd& seed_full, int tip,
+                                         const Eigen::Isometry3d& X_base_tip, double pos_tol,
+                                         double rot_tol, Contact* last_contact, bool* any_ik);
+
+/// End of the plan's last trajectory (full q), or `q` when the plan has none.
+Eigen::VectorXd PlanEnd(const Problem& problem, const Plan& plan, const Eigen::VectorXd& q);
+
+void FinishPlan(const Problem& problem, Plan* plan);
+
+/// Positions of the gripper joints for a width (m); q unchanged when the robot has none.
+void SetGripperWidth(const MotionPlanner::Impl& impl, double width, Eigen::VectorXd* q);
+
+}  // namespace internal
+}  // namespace cell::motion

@@ -1,0 +1,237 @@
+// Building blocks of every plan: free-space and Cartesian segments, each time-parameterized
+// and validated against the exact geometry before it joins a plan.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "absl/strings/str_format.h"
+#include "services/motion/core/free_space_planner.h"
+#include "services/motion/core/lower_bound.h"
+#include "services/motion/core/planner_impl.h"
+#include "services/motion/core/trajectory_validation.h"
+
+namespace cell::motion::internal {
+namespace {
+
+void Fail(Plan* plan, Outcome outcome, const std::string& segment, const std::string& reason) {
+  plan->outcome = outcome;
+  plan->failed_segment = segment;
+  plan->reason = segment.empty() ? reason : segment + ": " + reason;
+}
+
+}  // namespace
+
+Eigen::VectorXd PlanEnd(const Problem& problem, const Plan& plan, const Eigen::VectorXd& q) {
+  Eigen::VectorXd out = q;
+  for (auto it = plan.segments.rbegin(); it != plan.segments.rend(); ++it) {
+    if (it->trajectory.q.empty()) continue;
+    const Eigen::VectorXd& end = it->trajectory.q.back();
+    for (size_t i = 0; i < problem.group.size(); ++i) out[problem.group[i]] = end[i];
+    break;
+  }
+  return out;
+}
+
+void FinishPlan(const Problem& problem, Plan* plan) {
+  plan->planning_time_s = Since(problem.t0);
+  if (plan->outcome != Outcome::kSuccess) {
+    plan->segments.clear();
+    return;
+  }
+  plan->duration_s = 0;
+  plan->lower_bound_s = 0;
+  double clearance = std::numeric_limits<double>::infinity();
+  for (const Segment& s : plan->segments) {
+    plan->duration_s += s.duration_s;
+    plan->lower_bound_s += s.lower_bound_s;
+    clearance = std::min(clearance, s.min_clearance);
+  }
+  plan->min_clearance = std::isfinite(clearance) ? clearance : 0.0;
+}
+
+bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
+                 const Eigen::VectorXd& q_template, const std::vector<Eigen::VectorXd>& path,
+                 PathKind kind, const std::string& name, SegmentKind segment_kind, Plan* plan,
+                 Segment* segment) {
+  StateChecker exact = ExactChecker(impl, problem, q_template);
+  TimingOptions options;
+  options.kind = kind;
+  options.sample_dt = impl.config.sample_dt;
+  const bool moving_start = plan->segments.empty() && problem.v_start.norm() > 0;
+  if (moving_start) options.start_velocity = problem.v_start;
+  // Blended corners first; a blend whose motion collides is halved (at that corner only) and
+  // after a few tries every corner stops at its waypoint, which follows the validated polyline.
+  const bool can_blend =
+      !problem.skip_smoothing && kind == PathKind::kWaypoints && (path.size() >= 3 || moving_start);
+  options.blend = can_blend;
+  options.corner_scale.assign(path.size(), 1.0);
+  constexpr int kAttempts = 6;
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    const bool last = attempt + 1 == kAttempts || !options.blend;
+    const auto tt = Clock::now();
+    auto timed = TimeParameterize(path, problem.limits, options);
+    plan->timing.timing_s += Since(tt);
+    if (!timed.ok()) {
+      Fail(plan, Outcome::kTimeParameterizationFailed, name, std::string(timed.status().message()));
+      return false;
+    }
+    const auto tv = Clock::now();
+    PiecewiseTrajectory piecewise(*timed);
+    TrajectoryCheck check = CheckTrajectoryCollisions(exact, piecewise, problem.validation_step);
+    plan->timing.validate_s += Since(tv);
+    if (!check.free) {
+      if (!last) {
+        bool in_blend = false;
+        for (const BlendReport& b : timed->blends) {
+          if (check.time_s >= b.t_begin - 1e-9 && check.time_s <= b.t_end + 1e-9) {
+            options.corner_scale[b.waypoint] *= 0.4;
+            in_blend = true;
+          }
+        }
+        // Outside every blend the polyline itself collides (cannot happen for a validated
+        // path); with a moving start stop blending, else stop at every corner.
+        if (!in_blend || attempt + 2 == kAttempts) {
+          if (moving_start) {
+            options.corner_scale.assign(path.size(), 0.0);
+          } else {
+            options.blend = false;
+          }
+        }
+        continue;
+      }
+      plan->contact = check.contact;
+      Fail(plan, Outcome::kValidationFailed, name,
+           absl::StrFormat("the trajectory collides at t = %.3f s: %s", check.time_s,
+                           DescribeContact(check.contact)));
+      return false;
+    }
+    segment->name = name;
+    segment->kind = segment_kind;
+    segment->joint_names = problem.group_names;
+    segment->trajectory = std::move(*timed);
+    segment->duration_s = segment->trajectory.duration();
+    segment->lower_bound_s = RestToRestLowerBound(path.front(), path.back(), problem.limits);
+    // Clearance report at up to 16 states along the segment (exact distance queries are slow).
+    const auto tc = Clock::now();
+    const int samples = std::min<int>(16, static_cast<int>(segment->trajectory.q.size()));
+    std::vector<Eigen::Isometry3d> poses;
+    for (int s = 0; s < samples; ++s) {
+      const size_t i = samples > 1 ? s * (segment->trajectory.q.size() - 1) / (samples - 1) : 0;
+      impl.kinematics->LinkPoses(exact.Full(segment->trajectory.q[i]), &poses);
+      segment->min_clearance =
+          std::min(segment->min_clearance, problem.checker->MinClearance(poses, nullptr));
+    }
+    plan->timing.validate_s += Since(tc);
+    return true;
+  }
+  return false;
+}
+
+bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
+                     const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
+                     const std::string& name, Plan* plan) {
+  StateChecker exact = ExactChecker(impl, problem, q_from_full);
+  Contact contact;
+  const Eigen::VectorXd start = exact.GroupOf(q_from_full);
+  if (!exact.IsFree(start, &contact)) {
+    plan->contact = contact;
+    Fail(plan, Outcome::kStartInCollision, name,
+         "start state in collision: " + DescribeContact(contact));
+    return false;
+  }
+  if (!exact.IsFree(goal_group, &contact)) {
+    plan->contact = contact;
+    Fail(plan, Outcome::kGoalInCollision, name,
+         "goal state in collision: " + DescribeContact(contact));
+    return false;
+  }
+  StateChecker search = SearchChecker(impl, problem, q_from_full);
+  FreeSpaceRequest request;
+  request.start = start;
+  request.goal = goal_group;
+  const Kinematics& k = *impl.kinematics;
+  request.lower.resize(start.size());
+  request.upper.resize(start.size());
+  for (size_t i = 0; i < problem.group.size(); ++i) {
+    const int qi = problem.group[i];
+    request.lower[i] = std::isfinite(k.lower()[qi]) ? k.lower()[qi] : -M_PI;
+    request.upper[i] = std::isfinite(k.upper()[qi]) ? k.upper()[qi] : M_PI;
+  }
+  request.planner = problem.planner;
+  request.timeout_s = std::max(1e-3, problem.timeout_s - Since(problem.t0));
+  request.seed = problem.seed;
+  request.validation_step = problem.validation_step;
+  request.stop = problem.stop;
+  if (const char* e = std::getenv("CELL_SEARCH_STEP")) request.search_step = std::atof(e);
+  if (const char* e = std::getenv("CELL_SHORTCUTS")) request.shortcut_iterations = std::atoi(e);
+  // The padded search checker may reject the unpadded start or goal: then search unpadded.
+  const bool padded_ok = search.IsFree(start) && search.IsFree(goal_group);
+  FreeSpaceResult result = PlanFreeSpace(padded_ok ? search : exact, exact, request);
+  plan->timing.search_s += result.search_s;
+  plan->timing.simplify_s += result.simplify_s;
+  switch (result.status) {
+    case FreeSpaceResult::Status::kSolved:
+      break;
+    case FreeSpaceResult::Status::kTimeout:
+    case FreeSpaceResult::Status::kStopped:
+      Fail(plan, Outcome::kTimeout, name, result.reason);
+      return false;
+    case FreeSpaceResult::Status::kNoPath:
+      Fail(plan, Outcome::kNoPath, name, result.reason);
+      return false;
+  }
+  plan->free_path = result.path;
+  Segment segment;
+  if (!MakeSegment(impl, problem, q_from_full, result.path, PathKind::kWaypoints, name,
+                   SegmentKind::kFree, plan, &segment)) {
+    return false;
+  }
+  plan->segments.push_back(std::move(segment));
+  return true;
+}
+
+std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,
+                                         const Eigen::VectorXd& seed_full, int tip,
+                                         const Eigen::Isometry3d& X_base_tip, double pos_tol,
+                                         double rot_tol, Contact* last_contact, bool* any_ik) {
+  StateChecker exact = ExactChecker(impl, problem, seed_full);
+  IkOptions options;
+  options.position_tolerance = pos_tol > 0 ? pos_tol : 1e-4;
+  options.rotation_tolerance = rot_tol > 0 ? rot_tol : 1e-3;
+  options.restarts = static_cast<int>(impl.config.ik_restarts);
+  options.max_solutions = 1;
+  options.seed = problem.seed;
+  options.stop = problem.stop;
+  bool found_any = false;
+  options.accept = [&](const Eigen::VectorXd& q) {
+    found_any = true;
+    Contact c;
+    if (exact.IsFreeFull(q, &c)) return true;
+    if (last_contact != nullptr) *last_contact = c;
+    return false;
+  };
+  auto solutions = SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed_full, options);
+  // Also start from every named pose of the robot (bin view, safe...): the solution branch the
+  // cell's postures use is often not the one nearest the seed's random restarts find.
+  options.restarts = 0;
+  for (const auto& [name, pose] : impl.robot->named_poses()) {
+    Eigen::VectorXd seed = seed_full;
+    for (int qi : problem.group) seed[qi] = pose[qi];
+    for (IkSolution& s : SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed, options)) {
+      s.distance_from_seed = 0;
+      for (int qi : problem.group) {
+        s.distance_from_seed += (s.q[qi] - seed_full[qi]) * (s.q[qi] - seed_full[qi]);
+      }
+      s.distance_from_seed = std::sqrt(s.distance_from_seed);
+      solutions.push_back(std::move(s));
+    }
+  }
+  if (any_ik != nullptr) *any_ik = found_any;
+  if (solutions.empty()) return std::nullopt;
+  std::stable_sort(solutions.begin(), solutions.end(), [](const auto& a, const auto& b) {
+    return a.distance_from_seed < b.distance_from_seed;
+  });
+  return solutions.front().q;
+}
+
+}  // namespace cell::motion::internal
