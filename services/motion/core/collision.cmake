@@ -14,7 +14,7 @@ cell_cc_library(NAME motion_collision CORE
        ${CMAKE_CURRENT_LIST_DIR}/scene_sources.cc
        ${CMAKE_CURRENT_LIST_DIR}/moveit_scene.cc
   PUBLIC_DEPS cell::model Eigen3::Eigen absl::status absl::statusor fcl
-  DEPS absl::strings yaml-cpp)
+  DEPS absl::strings absl::synchronization yaml-cpp)
 
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME motion_collision_test

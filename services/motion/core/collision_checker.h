@@ -88,7 +88,7 @@ class CollisionChecker {
   }
 
   const RobotCollisionModel* model_ = nullptr;
-  std::vector<std::unique_ptr<internal::BodyGeometry>> attached_geometry_;
+  std::vector<std::shared_ptr<const internal::BodyGeometry>> attached_geometry_;
   std::vector<internal::CheckBody> bodies_;
   std::vector<std::pair<int, int>> self_pairs_;  // body pairs to check
   // Spheres of every body (body frame, structure of arrays) and their patch ranges.

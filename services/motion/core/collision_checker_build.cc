@@ -10,12 +10,43 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "fcl/geometry/shape/box.h"
 #include "services/common/core/status_macros.h"
 #include "services/motion/core/collision_checker.h"
 
 namespace cell::motion {
 namespace {
+
+// Attached bodies (a part type's mesh, mostly) recur request after request: their geometry and
+// sphere cover are built once per process and shared read-only (BodyGeometry is immutable).
+absl::StatusOr<std::shared_ptr<const internal::BodyGeometry>> CachedBodyGeometry(
+    const std::vector<model::PlacedShape>& shapes, const std::string& what) {
+  std::string key;
+  for (const model::PlacedShape& p : shapes) {
+    const model::Shape& sh = p.shape;
+    key += absl::StrCat(static_cast<int>(sh.type), ":", sh.size.x(), ",", sh.size.y(), ",",
+                        sh.size.z(), ",", sh.radius, ",", sh.length, ",", sh.mesh_path, ",",
+                        sh.mesh_scale.x(), ",", sh.mesh_scale.y(), ",", sh.mesh_scale.z());
+    for (int r = 0; r < 3; ++r) {
+      for (int col = 0; col < 4; ++col) absl::StrAppend(&key, ",", p.X_parent_shape(r, col));
+    }
+    key += ";";
+  }
+  static absl::Mutex mutex(absl::kConstInit);
+  static auto* cache =
+      new std::map<std::string, std::shared_ptr<const internal::BodyGeometry>>();
+  {
+    absl::MutexLock lock(&mutex);
+    if (auto it = cache->find(key); it != cache->end()) return it->second;
+  }
+  CELL_ASSIGN_OR_RETURN(internal::BodyGeometry g,
+                        internal::MakeBodyGeometry(shapes, SphereCoverOptions(), what));
+  auto shared = std::make_shared<const internal::BodyGeometry>(std::move(g));
+  absl::MutexLock lock(&mutex);
+  if (cache->size() > 64) cache->clear();  // bounded: a few part types in practice
+  return cache->emplace(key, std::move(shared)).first->second;
+}
 
 constexpr char kOccupancy[] = "occupancy";
 constexpr char kAny[] = "*";
@@ -127,9 +158,9 @@ absl::StatusOr<std::unique_ptr<CollisionChecker>> CollisionChecker::Create(
     if (!att.X_link_body.matrix().allFinite()) {
       return absl::InvalidArgumentError(absl::StrCat(what, ": X_link_body is not finite"));
     }
-    CELL_ASSIGN_OR_RETURN(internal::BodyGeometry g,
-                          internal::MakeBodyGeometry(att.shapes, SphereCoverOptions(), what));
-    c->attached_geometry_.push_back(std::make_unique<internal::BodyGeometry>(std::move(g)));
+    CELL_ASSIGN_OR_RETURN(std::shared_ptr<const internal::BodyGeometry> g,
+                          CachedBodyGeometry(att.shapes, what));
+    c->attached_geometry_.push_back(std::move(g));
     internal::CheckBody b;
     b.name = att.id;
     b.link = att.link;

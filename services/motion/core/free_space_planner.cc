@@ -209,9 +209,17 @@ std::vector<Eigen::VectorXd> Search(StateChecker& search, const FreeSpaceRequest
 }  // namespace
 
 std::vector<Eigen::VectorXd> ShortcutPath(StateChecker& checker, std::vector<Eigen::VectorXd> path,
-                                          double step, int iterations, uint64_t seed,
+                                          double step, const ShortcutOptions& options,
                                           const std::function<bool()>& stop) {
   if (path.size() < 3) return path;
+  // Edge cost: the velocity-limited time of a straight move (max over joints of |d_i| / V_i),
+  // or the Euclidean length without weights. Shortcuts are kept when they make the path faster.
+  auto cost = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    if (options.inv_velocity.size() == a.size()) {
+      return (b - a).cwiseAbs().cwiseProduct(options.inv_velocity).maxCoeff();
+    }
+    return (b - a).norm();
+  };
   // Greedy vertex reduction: from each kept vertex, jump to the farthest visible one.
   std::vector<Eigen::VectorXd> reduced{path.front()};
   size_t i = 0;
@@ -222,31 +230,69 @@ std::vector<Eigen::VectorXd> ShortcutPath(StateChecker& checker, std::vector<Eig
     i = j;
   }
   path = std::move(reduced);
-  // Random partial shortcuts between points on two different edges.
-  std::mt19937_64 gen(seed);
-  for (int it = 0; it < iterations && path.size() > 2; ++it) {
+  // Random partial shortcuts between points on two different edges, until `max_failures` tries
+  // in a row bring nothing.
+  std::mt19937_64 gen(options.seed);
+  int failures = 0;
+  for (int it = 0; it < options.iterations && path.size() > 2 && failures < options.max_failures;
+       ++it) {
     if (stop && stop()) break;
     const int n = static_cast<int>(path.size());
     std::uniform_int_distribution<int> edge(0, n - 2);
     int a = edge(gen), b = edge(gen);
-    if (a == b) continue;
-    if (a > b) std::swap(a, b);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     const double sa = u(gen), sb = u(gen);
+    if (a == b) {
+      ++failures;
+      continue;
+    }
+    if (a > b) std::swap(a, b);
     const Eigen::VectorXd pa = path[a] + sa * (path[a + 1] - path[a]);
     const Eigen::VectorXd pb = path[b] + sb * (path[b + 1] - path[b]);
-    // Only worth it if it shortens the path.
-    double old_len = (path[a + 1] - pa).norm() + (pb - path[b]).norm();
-    for (int k = a + 1; k < b; ++k) old_len += (path[k + 1] - path[k]).norm();
-    if ((pb - pa).norm() >= old_len - 1e-6) continue;
-    if (!checker.MotionFree(pa, pb, step, true)) continue;
+    double old_cost = cost(pa, path[a + 1]) + cost(path[b], pb);
+    for (int k = a + 1; k < b; ++k) old_cost += cost(path[k], path[k + 1]);
+    if (cost(pa, pb) >= old_cost - 1e-6 || !checker.MotionFree(pa, pb, step, true)) {
+      ++failures;
+      continue;
+    }
+    failures = 0;
     std::vector<Eigen::VectorXd> next(path.begin(), path.begin() + a + 1);
     if ((pa - path[a]).norm() > 1e-9) next.push_back(pa);
     if ((pb - path[b + 1]).norm() > 1e-9) next.push_back(pb);
     next.insert(next.end(), path.begin() + b + 1, path.end());
     path = std::move(next);
   }
-  return path;
+  // Pull every interior waypoint towards the midpoint of its neighbours (halving the step when
+  // an edge would collide): removes the detours random shortcuts leave at corners.
+  for (int round = 0; round < options.pull_rounds && path.size() > 2; ++round) {
+    bool moved = false;
+    for (size_t k = 1; k + 1 < path.size(); ++k) {
+      if (stop && stop()) return path;
+      const Eigen::VectorXd target = 0.5 * (path[k - 1] + path[k + 1]);
+      for (double f : {1.0, 0.5, 0.25}) {
+        const Eigen::VectorXd q = path[k] + f * (target - path[k]);
+        if (cost(path[k - 1], q) + cost(q, path[k + 1]) >=
+            cost(path[k - 1], path[k]) + cost(path[k], path[k + 1]) - 1e-6) {
+          break;
+        }
+        if (checker.MotionFree(path[k - 1], q, step, false) &&
+            checker.MotionFree(q, path[k + 1], step, true)) {
+          path[k] = q;
+          moved = true;
+          break;
+        }
+      }
+    }
+    if (!moved) break;
+  }
+  // Drop waypoints that became colinear or redundant.
+  std::vector<Eigen::VectorXd> out{path.front()};
+  for (size_t k = 1; k + 1 < path.size(); ++k) {
+    if (checker.MotionFree(out.back(), path[k + 1], step, true)) continue;
+    out.push_back(path[k]);
+  }
+  out.push_back(path.back());
+  return out;
 }
 
 FreeSpaceResult PlanFreeSpace(StateChecker& search, StateChecker& exact,
@@ -265,29 +311,33 @@ FreeSpaceResult PlanFreeSpace(StateChecker& search, StateChecker& exact,
   }
   // Search at the coarse step; if the result does not hold at the validation step, search
   // again at the validation step (then every tree edge is already checked finely).
-  for (double step : {request.search_step, request.validation_step}) {
+  const double steps[] = {request.search_step,
+                          std::max(request.validation_step, request.search_step / 4),
+                          request.validation_step};
+  for (double step : steps) {
     const auto ts = Clock::now();
     std::vector<Eigen::VectorXd> raw = Search(search, request, step, t0, &result);
     result.search_s += Since(ts);
     if (raw.empty()) return result;
     // Shortcut at the search step (cheap), then check the result once at the validation step;
     // if a shortcut does not hold there, shortcut again at the validation step.
-    const auto tsimp = Clock::now();
+    auto tsimp = Clock::now();
     bool ok = false;
     std::vector<Eigen::VectorXd> path;
     for (double shortcut_step : {step, request.validation_step}) {
-      path = ShortcutPath(search, raw, shortcut_step, request.shortcut_iterations, request.seed,
-                          request.stop);
+      ShortcutOptions shortcut;
+      shortcut.iterations = request.shortcut_iterations;
+      shortcut.max_failures = request.shortcut_max_failures;
+      shortcut.seed = request.seed;
+      shortcut.inv_velocity = request.inv_velocity;
+      path = ShortcutPath(search, raw, shortcut_step, shortcut, request.stop);
+      result.simplify_s += Since(tsimp);
+      const auto tval = Clock::now();
       ok = AllEdgesFree(exact, path, request.validation_step) &&
            (&search == &exact || AllEdgesFree(search, path, request.validation_step));
+      result.validate_s += Since(tval);
       if (ok || shortcut_step <= request.validation_step) break;
-    }
-    result.simplify_s += Since(tsimp);
-    if (std::getenv("CELL_MOTION_DEBUG")) {
-      std::fprintf(stderr,
-                   "dbg step %.3f raw %zu path %zu checks %ld search %.2f ms simp %.2f ms ok %d\n",
-                   step, raw.size(), path.size(), search.checks(), result.search_s * 1e3,
-                   result.simplify_s * 1e3, ok);
+      tsimp = Clock::now();
     }
     if (ok) {
       result.status = FreeSpaceResult::Status::kSolved;

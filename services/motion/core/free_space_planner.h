@@ -24,9 +24,13 @@ struct FreeSpaceRequest {
   PlannerKind planner = PlannerKind::kRrtConnect;
   double timeout_s = 1.0;
   uint64_t seed = 1;
-  double search_step = 0.02;  ///< m, metric step of edge checks during the search
+  double search_step = 0.12;  ///< m, metric step of edge checks during the search
   double validation_step = 0.005;
   int shortcut_iterations = 60;
+  int shortcut_max_failures = 10;
+  /// 1 / velocity limit per group joint: shortcuts minimize the velocity-limited time; empty
+  /// means Euclidean length.
+  Eigen::VectorXd inv_velocity;
   bool try_direct = true;
   std::function<bool()> stop;
 };
@@ -37,6 +41,7 @@ struct FreeSpaceResult {
   std::vector<Eigen::VectorXd> path;  ///< group positions, start .. goal
   double search_s = 0.0;
   double simplify_s = 0.0;
+  double validate_s = 0.0;  ///< checking the final path's edges at the validation step
   std::string reason;
 };
 
@@ -50,10 +55,19 @@ FreeSpaceResult PlanFreeSpace(StateChecker& search, StateChecker& exact,
 /// (SimpleSetup::simplifySolution). `checker` wraps the FCL mesh checker.
 FreeSpaceResult PlanBaselineOmpl(StateChecker& checker, const FreeSpaceRequest& request);
 
-/// Shortcuts a path: drops vertices whose neighbours see each other, then tries random partial
-/// shortcuts. Every accepted edge is free at `step`.
+struct ShortcutOptions {
+  int iterations = 60;    ///< random partial shortcuts tried at most
+  int max_failures = 10;  ///< stop after this many tries in a row that bring nothing
+  int pull_rounds = 3;    ///< rounds of pulling waypoints towards their neighbours' midpoint
+  uint64_t seed = 1;
+  Eigen::VectorXd inv_velocity;  ///< see FreeSpaceRequest
+};
+
+/// Shortcuts a path: drops vertices whose neighbours see each other, tries random partial
+/// shortcuts, pulls corners in, drops redundant waypoints. Every accepted edge is free at
+/// `step`.
 std::vector<Eigen::VectorXd> ShortcutPath(StateChecker& checker, std::vector<Eigen::VectorXd> path,
-                                          double step, int iterations, uint64_t seed,
+                                          double step, const ShortcutOptions& options,
                                           const std::function<bool()>& stop);
 
 }  // namespace cell::motion::internal

@@ -68,6 +68,28 @@ absl::StatusOr<std::unique_ptr<MotionPlanner>> MotionPlanner::Create(
   }
   CELL_ASSIGN_OR_RETURN(RobotCollisionModel collision,
                         RobotCollisionModel::Create(*impl->robot, disabled));
+  if (config.srdf_path.empty()) {
+    // Without an SRDF, as the simulator does: link pairs that touch at rest (q = 0 within the
+    // limits, and the "home" pose) never count as collisions. An SRDF's disabled pairs are
+    // authoritative (they come from sampling the robot's self-collisions).
+    const Kinematics& k = *impl->kinematics;
+    Eigen::VectorXd zero = Eigen::VectorXd::Zero(k.num_positions());
+    for (int i = 0; i < zero.size(); ++i) zero[i] = std::clamp(0.0, k.lower()[i], k.upper()[i]);
+    std::vector<Eigen::VectorXd> rest = {zero};
+    if (auto home = impl->robot->named_poses().find("home");
+        home != impl->robot->named_poses().end()) {
+      rest.push_back(home->second);
+    }
+    size_t before = disabled.size();
+    std::vector<Eigen::Isometry3d> poses;
+    for (const Eigen::VectorXd& q : rest) {
+      k.LinkPoses(q, &poses);
+      for (const auto& pair : collision.CollidingPairs(poses)) disabled.push_back(pair);
+    }
+    if (disabled.size() > before) {
+      CELL_ASSIGN_OR_RETURN(collision, RobotCollisionModel::Create(*impl->robot, disabled));
+    }
+  }
   impl->collision_model = std::make_unique<RobotCollisionModel>(std::move(collision));
   if (!config.cell_path.empty()) {
     CELL_ASSIGN_OR_RETURN(model::CellDescription cell,
@@ -131,11 +153,11 @@ absl::StatusOr<Plan> MotionPlanner::PlanToPose(const PlanToPoseRequest& request)
   const auto tik = Clock::now();
   Contact contact;
   bool any = false;
-  auto goal =
-      internal::NearestIk(*impl_, problem, problem.q_start, tip, request.X_base_tip,
-                          request.position_tolerance, request.rotation_tolerance, &contact, &any);
+  std::vector<Eigen::VectorXd> goals = internal::IkCandidates(
+      *impl_, problem, problem.q_start, tip, request.X_base_tip, request.position_tolerance,
+      request.rotation_tolerance, 4, &contact, &any);
   plan.timing.ik_s = Since(tik);
-  if (!goal) {
+  if (goals.empty()) {
     if (any) {
       plan.outcome = Outcome::kGoalInCollision;
       plan.contact = contact;
@@ -143,18 +165,27 @@ absl::StatusOr<Plan> MotionPlanner::PlanToPose(const PlanToPoseRequest& request)
     } else {
       plan.outcome = Outcome::kNoIk;
       const Eigen::Vector3d p = request.X_base_tip.translation();
-      plan.reason = absl::StrFormat(
-          "no IK solution within the joint limits for %s at [%.3f, "
-          "%.3f, %.3f] m",
-          impl_->robot->links()[tip].name, p.x(), p.y(), p.z());
+      plan.reason = absl::StrFormat("no IK solution within the joint limits for %s at [%.3f, "
+                                    "%.3f, %.3f] m",
+                                    impl_->robot->links()[tip].name, p.x(), p.y(), p.z());
     }
-  } else {
+  }
+  // The nearest solutions first, each with a share of what is left of the budget.
+  for (size_t g = 0; g < goals.size(); ++g) {
     Eigen::VectorXd goal_group(problem.group.size());
-    for (size_t i = 0; i < problem.group.size(); ++i) goal_group[i] = (*goal)[problem.group[i]];
-    if (internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal_group, "move", &plan)) {
-      plan.outcome = Outcome::kSuccess;
-    }
+    for (size_t i = 0; i < problem.group.size(); ++i) goal_group[i] = goals[g][problem.group[i]];
+    Plan attempt;
+    attempt.timing = plan.timing;
+    const double left = problem.timeout_s - Since(problem.t0);
+    const bool ok = internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal_group, "move",
+                                              &attempt, left / static_cast<double>(goals.size() - g));
+    plan = std::move(attempt);
     plan.failed_segment.clear();
+    if (ok) {
+      plan.outcome = Outcome::kSuccess;
+      break;
+    }
+    if (problem.stop && problem.stop()) break;
   }
   internal::FinishPlan(problem, &plan);
   return plan;

@@ -101,9 +101,10 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
 
 /// Free-space segment from the problem's start (q_template carries the other joints) to a
 /// group goal; validates start and goal first. Adds the segment to `plan` or sets its outcome.
+/// `budget_s` (> 0) caps the search time of this segment below what is left of the request.
 bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
                      const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
-                     const std::string& name, Plan* plan);
+                     const std::string& name, Plan* plan, double budget_s = 0.0);
 
 /// Cartesian straight-line segment(s) from q_from_full through the waypoints. `fraction`
 /// reached is reported. Adds the segment or sets the outcome.
@@ -112,6 +113,19 @@ bool PlanCartesianSegment(const MotionPlanner::Impl& impl, const Problem& proble
                           const std::vector<Eigen::Isometry3d>& waypoints,
                           const CartesianOptions& options, const std::string& name,
                           SegmentKind kind, double max_contact_force, Plan* plan, double* fraction);
+
+/// Distinct collision-free IK solutions (full q) for a pose, from the seed with random restarts
+/// and from every named pose of the robot, nearest to `seed_full` first, at most `max`.
+/// `*any_ik` tells whether any solution was found before the collision filter.
+std::vector<Eigen::VectorXd> IkCandidates(const MotionPlanner::Impl& impl, const Problem& problem,
+                                          const Eigen::VectorXd& seed_full, int tip,
+                                          const Eigen::Isometry3d& X_base_tip, double pos_tol,
+                                          double rot_tol, int max, Contact* last_contact,
+                                          bool* any_ik);
+
+/// The problem with another scene (its own checker); INVALID_ARGUMENT for a bad scene.
+absl::StatusOr<Problem> WithScene(const MotionPlanner::Impl& impl, const Problem& problem,
+                                  const SceneIn& scene);
 
 /// IK for a pose nearest `seed_full`, collision-free in the problem's scene.
 std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,

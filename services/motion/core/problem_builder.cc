@@ -321,6 +321,10 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
     SetGripperWidth(impl, scene_in.gripper_width, &p.q_start);
   }
   CELL_ASSIGN_OR_RETURN(p.scene, BuildScene(impl, scene_in, &p.X_world_base));
+  // The search keeps half a validation step from obstacles: between two states checked a step
+  // apart no robot point comes closer to an obstacle than that, so paths found and shortcut
+  // this way also hold under any denser check (the exact validation never pads).
+  p.scene.padding = std::max(p.scene.padding, 0.5 * p.validation_step);
   auto checker = CollisionChecker::Create(*impl.collision_model, p.scene);
   if (!checker.ok()) return Invalid(absl::StrCat("scene: ", checker.status().message()));
   p.checker = std::move(*checker);

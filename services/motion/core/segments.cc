@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "services/motion/core/free_space_planner.h"
 #include "services/motion/core/lower_bound.h"
@@ -129,7 +130,7 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
 
 bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
                      const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
-                     const std::string& name, Plan* plan) {
+                     const std::string& name, Plan* plan, double budget_s) {
   StateChecker exact = ExactChecker(impl, problem, q_from_full);
   Contact contact;
   const Eigen::VectorXd start = exact.GroupOf(q_from_full);
@@ -159,16 +160,17 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
   }
   request.planner = problem.planner;
   request.timeout_s = std::max(1e-3, problem.timeout_s - Since(problem.t0));
+  if (budget_s > 0) request.timeout_s = std::min(request.timeout_s, budget_s);
   request.seed = problem.seed;
   request.validation_step = problem.validation_step;
   request.stop = problem.stop;
-  if (const char* e = std::getenv("CELL_SEARCH_STEP")) request.search_step = std::atof(e);
-  if (const char* e = std::getenv("CELL_SHORTCUTS")) request.shortcut_iterations = std::atoi(e);
+  request.inv_velocity = problem.limits.velocity.cwiseInverse();
   // The padded search checker may reject the unpadded start or goal: then search unpadded.
   const bool padded_ok = search.IsFree(start) && search.IsFree(goal_group);
   FreeSpaceResult result = PlanFreeSpace(padded_ok ? search : exact, exact, request);
   plan->timing.search_s += result.search_s;
   plan->timing.simplify_s += result.simplify_s;
+  plan->timing.validate_s += result.validate_s;
   switch (result.status) {
     case FreeSpaceResult::Status::kSolved:
       break;
@@ -188,6 +190,88 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
   }
   plan->segments.push_back(std::move(segment));
   return true;
+}
+
+std::vector<Eigen::VectorXd> IkCandidates(const MotionPlanner::Impl& impl, const Problem& problem,
+                                          const Eigen::VectorXd& seed_full, int tip,
+                                          const Eigen::Isometry3d& X_base_tip, double pos_tol,
+                                          double rot_tol, int max, Contact* last_contact,
+                                          bool* any_ik) {
+  StateChecker exact = ExactChecker(impl, problem, seed_full);
+  IkOptions options;
+  options.position_tolerance = pos_tol > 0 ? pos_tol : 1e-4;
+  options.rotation_tolerance = rot_tol > 0 ? rot_tol : 1e-3;
+  options.restarts = std::max(static_cast<int>(impl.config.ik_restarts), 8 * max);
+  options.max_solutions = max;
+  options.seed = problem.seed;
+  options.stop = problem.stop;
+  bool found_any = false;
+  options.accept = [&](const Eigen::VectorXd& q) {
+    found_any = true;
+    Contact c;
+    if (exact.IsFreeFull(q, &c)) return true;
+    if (last_contact != nullptr) *last_contact = c;
+    return false;
+  };
+  auto distance = [&](const Eigen::VectorXd& q) {
+    double d = 0;
+    for (int qi : problem.group) d += (q[qi] - seed_full[qi]) * (q[qi] - seed_full[qi]);
+    return std::sqrt(d);
+  };
+  std::vector<IkSolution> all =
+      SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed_full, options);
+  options.restarts = 0;
+  options.max_solutions = 1;
+  for (const auto& [name, pose] : impl.robot->named_poses()) {
+    Eigen::VectorXd seed = seed_full;
+    for (int qi : problem.group) seed[qi] = pose[qi];
+    for (IkSolution& s : SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed, options)) {
+      all.push_back(std::move(s));
+    }
+  }
+  if (any_ik != nullptr) *any_ik = found_any;
+  std::stable_sort(all.begin(), all.end(), [&](const IkSolution& a, const IkSolution& b) {
+    return distance(a.q) < distance(b.q);
+  });
+  std::vector<Eigen::VectorXd> out;
+  for (const IkSolution& s : all) {
+    bool distinct = true;
+    for (const Eigen::VectorXd& o : out) {
+      double d = 0;
+      for (int qi : problem.group) d = std::max(d, std::abs(o[qi] - s.q[qi]));
+      if (d < 1e-2) distinct = false;
+    }
+    if (distinct) out.push_back(s.q);
+    if (static_cast<int>(out.size()) >= max) break;
+  }
+  return out;
+}
+
+absl::StatusOr<Problem> WithScene(const MotionPlanner::Impl& impl, const Problem& problem,
+                                  const SceneIn& scene) {
+  Problem p;
+  p.group = problem.group;
+  p.group_names = problem.group_names;
+  p.q_start = problem.q_start;
+  p.v_start = problem.v_start;
+  p.limits = problem.limits;
+  p.validation_step = problem.validation_step;
+  p.timeout_s = problem.timeout_s;
+  p.seed = problem.seed;
+  p.planner = problem.planner;
+  p.skip_smoothing = problem.skip_smoothing;
+  p.stop = problem.stop;
+  p.t0 = problem.t0;
+  auto geometry = BuildScene(impl, scene, &p.X_world_base);
+  if (!geometry.ok()) return geometry.status();
+  p.scene = std::move(*geometry);
+  p.scene.padding = std::max(p.scene.padding, 0.5 * p.validation_step);
+  auto checker = CollisionChecker::Create(*impl.collision_model, p.scene);
+  if (!checker.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("scene: ", checker.status().message()));
+  }
+  p.checker = std::move(*checker);
+  return p;
 }
 
 std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,
