@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <utility>
 
@@ -81,6 +82,30 @@ absl::StatusOr<std::unique_ptr<MotionPlanner>> MotionPlanner::Create(
       rest.push_back(home->second);
     }
     size_t before = disabled.size();
+    // And a body and its grandparent (bodies: links joined by fixed joints), as the simulator's
+    // self-collision filter: with three axes meeting in a shoulder or wrist, the short middle
+    // link leaves the outer two touching over much of the range.
+    {
+      std::map<std::string, int> body_of{{impl->robot->root_link(), 0}};
+      std::vector<int> body_parent{-1};
+      for (const model::Joint& j : impl->robot->joints()) {  // tree order
+        const int parent_body = body_of.at(j.parent_link);
+        if (j.type == model::JointType::kFixed) {
+          body_of[j.child_link] = parent_body;
+        } else {
+          body_of[j.child_link] = static_cast<int>(body_parent.size());
+          body_parent.push_back(parent_body);
+        }
+      }
+      for (const auto& [a, ba] : body_of) {
+        const int p = body_parent[ba];
+        const int g = p >= 0 ? body_parent[p] : -1;
+        if (g < 0) continue;
+        for (const auto& [b, bb] : body_of) {
+          if (bb == g) disabled.emplace_back(a, b);
+        }
+      }
+    }
     std::vector<Eigen::Isometry3d> poses;
     for (const Eigen::VectorXd& q : rest) {
       k.LinkPoses(q, &poses);

@@ -131,8 +131,16 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
     Plan approach;
     const double left = problem.timeout_s - internal::Since(problem.t0);
     internal::StateChecker view = internal::ExactChecker(impl, problem, candidates[c]);
+    // Hint: 15 cm further back along the approach line (out of the bin).
+    const Eigen::Vector3d back =
+        goal.X_base_tcp_pregrasp.translation() - goal.X_base_tcp_grasp.translation();
+    std::optional<Eigen::VectorXd> via;
+    if (back.norm() > 1e-6) {
+      via = internal::RetreatVia(impl, problem, candidates[c], tip, back, 0.15);
+    }
     if (!internal::PlanFreeSegment(impl, problem, q_open, view.GroupOf(candidates[c]), "approach",
-                                   &approach, left / static_cast<double>(candidates.size() - c))) {
+                                   &approach, left / static_cast<double>(candidates.size() - c),
+                                   via ? &*via : nullptr)) {
       KeepFailure(approach, 0, &best, &failure);
       continue;
     }
@@ -259,9 +267,16 @@ absl::StatusOr<Plan> MotionPlanner::PlanPlace(const PlanPlaceRequest& request) c
     Plan approach;
     const double left = problem.timeout_s - internal::Since(problem.t0);
     internal::StateChecker view = internal::ExactChecker(impl, problem, candidates[c]);
+    const Eigen::Vector3d back =
+        goal.X_base_tcp_preplace.translation() - goal.X_base_tcp_place.translation();
+    std::optional<Eigen::VectorXd> via;
+    if (back.norm() > 1e-6) {
+      via = internal::RetreatVia(impl, problem, candidates[c], tip, back, 0.15);
+    }
     if (!internal::PlanFreeSegment(impl, problem, problem.q_start, view.GroupOf(candidates[c]),
                                    "approach", &approach,
-                                   left / static_cast<double>(candidates.size() - c))) {
+                                   left / static_cast<double>(candidates.size() - c),
+                                   via ? &*via : nullptr)) {
       KeepFailure(approach, 0, &best, &failure);
       continue;
     }

@@ -102,9 +102,19 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
 /// Free-space segment from the problem's start (q_template carries the other joints) to a
 /// group goal; validates start and goal first. Adds the segment to `plan` or sets its outcome.
 /// `budget_s` (> 0) caps the search time of this segment below what is left of the request.
+/// `via_group`, when given, is a hint for goals in tight spots (a pre-grasp inside a bin): if
+/// the straight edge via -> goal is free, the search goes to `via` (in the open) and the path
+/// ends with that edge.
 bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
                      const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
-                     const std::string& name, Plan* plan, double budget_s = 0.0);
+                     const std::string& name, Plan* plan, double budget_s = 0.0,
+                     const Eigen::VectorXd* via_group = nullptr);
+
+/// The group positions of a retreat from `q_full` (at tip pose X) by `distance` m along the
+/// unit direction `dir` (base frame), by IK continuing from q_full; nullopt when none.
+std::optional<Eigen::VectorXd> RetreatVia(const MotionPlanner::Impl& impl, const Problem& problem,
+                                          const Eigen::VectorXd& q_full, int tip,
+                                          const Eigen::Vector3d& dir, double distance);
 
 /// Cartesian straight-line segment(s) from q_from_full through the waypoints. `fraction`
 /// reached is reported. Adds the segment or sets the outcome.

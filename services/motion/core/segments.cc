@@ -130,7 +130,8 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
 
 bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
                      const Eigen::VectorXd& q_from_full, const Eigen::VectorXd& goal_group,
-                     const std::string& name, Plan* plan, double budget_s) {
+                     const std::string& name, Plan* plan, double budget_s,
+                     const Eigen::VectorXd* via_group) {
   StateChecker exact = ExactChecker(impl, problem, q_from_full);
   Contact contact;
   const Eigen::VectorXd start = exact.GroupOf(q_from_full);
@@ -167,7 +168,42 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
   request.inv_velocity = problem.limits.velocity.cwiseInverse();
   // The padded search checker may reject the unpadded start or goal: then search unpadded.
   const bool padded_ok = search.IsFree(start) && search.IsFree(goal_group);
-  FreeSpaceResult result = PlanFreeSpace(padded_ok ? search : exact, exact, request);
+  StateChecker& searcher = padded_ok ? search : exact;
+  FreeSpaceResult result;
+  bool via_used = false;
+  if (via_group != nullptr && searcher.IsFree(*via_group) &&
+      searcher.MotionFree(*via_group, goal_group, problem.validation_step, true) &&
+      exact.MotionFree(*via_group, goal_group, problem.validation_step, true)) {
+    FreeSpaceRequest to_via = request;
+    to_via.goal = *via_group;
+    result = PlanFreeSpace(searcher, exact, to_via);
+    if (result.status == FreeSpaceResult::Status::kSolved) {
+      via_used = true;
+      result.path.push_back(goal_group);
+      const auto ts = Clock::now();
+      ShortcutOptions shortcut;
+      shortcut.seed = request.seed;
+      shortcut.inv_velocity = request.inv_velocity;
+      std::vector<Eigen::VectorXd> shorter =
+          ShortcutPath(searcher, result.path, problem.validation_step, shortcut, request.stop);
+      bool ok = true;
+      for (size_t i = 0; ok && i + 1 < shorter.size(); ++i) {
+        ok = exact.MotionFree(shorter[i], shorter[i + 1], problem.validation_step, true);
+      }
+      if (ok) result.path = std::move(shorter);
+      result.simplify_s += Since(ts);
+    } else if (result.status != FreeSpaceResult::Status::kNoPath) {
+      via_used = true;  // out of time or stopped: report it
+    }
+  }
+  if (!via_used) {
+    request.timeout_s = std::max(1e-3, std::min(request.timeout_s,
+                                                problem.timeout_s - Since(problem.t0)));
+    const double search_s = result.search_s, simplify_s = result.simplify_s;
+    result = PlanFreeSpace(searcher, exact, request);
+    result.search_s += search_s;
+    result.simplify_s += simplify_s;
+  }
   plan->timing.search_s += result.search_s;
   plan->timing.simplify_s += result.simplify_s;
   plan->timing.validate_s += result.validate_s;
@@ -190,6 +226,21 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
   }
   plan->segments.push_back(std::move(segment));
   return true;
+}
+
+std::optional<Eigen::VectorXd> RetreatVia(const MotionPlanner::Impl& impl, const Problem& problem,
+                                          const Eigen::VectorXd& q_full, int tip,
+                                          const Eigen::Vector3d& dir, double distance) {
+  Eigen::Isometry3d X = impl.kinematics->LinkPose(q_full, tip);
+  X.translation() += dir.normalized() * distance;
+  IkOptions options;
+  options.restarts = 0;
+  options.max_solutions = 1;
+  auto solutions = SolveIk(*impl.kinematics, problem.group, tip, X, q_full, options);
+  if (solutions.empty()) return std::nullopt;
+  Eigen::VectorXd g(problem.group.size());
+  for (size_t i = 0; i < problem.group.size(); ++i) g[i] = solutions.front().q[problem.group[i]];
+  return g;
 }
 
 std::vector<Eigen::VectorXd> IkCandidates(const MotionPlanner::Impl& impl, const Problem& problem,
