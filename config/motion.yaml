@@ -21,6 +21,7 @@ seed: 1                          # sampling seed: plans are reproducible
 planner: rrt_connect             # rrt_connect | rrt_star | prm | bit_star
 sample_dt: 0.008                 # time between trajectory points, s
 ik_restarts: 16                  # random IK restarts per target
+path_restarts: 3                 # extra searches for paths with corners (cycle time over ~50 ms)
 cartesian:
   max_step: 0.002                # TCP translation between interpolated poses, m
   max_rotation_step: 0.02        # TCP rotation between interpolated poses, rad

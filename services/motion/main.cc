@@ -43,6 +43,8 @@ void AddOptions(common::ConfigSchema& schema) {
       .Enum("planner", "rrt_connect", {"rrt_connect", "rrt_star", "prm", "bit_star"},
             "free-space planner of requests with planner DEFAULT")
       .Double("sample_dt", d.sample_dt, 0.001, 0.1, "time between trajectory points, s")
+      .Int("path_restarts", d.path_restarts, 0, 20,
+           "extra searches for free segments with corners; the fastest path is kept")
       .Int("ik_restarts", d.ik_restarts, 0, 10000,
            "random IK restarts per target for requests with restarts 0")
       .Double("cartesian.max_step", d.cartesian.max_step, 1e-4, 0.05,
@@ -76,6 +78,7 @@ MotionPlannerConfig ConfigFrom(const common::Config& config) {
   c.default_planner = PlannerOf(config.GetString("planner"));
   c.sample_dt = config.GetDouble("sample_dt");
   c.ik_restarts = static_cast<uint32_t>(config.GetInt("ik_restarts"));
+  c.path_restarts = static_cast<int>(config.GetInt("path_restarts"));
   c.cartesian.max_step = config.GetDouble("cartesian.max_step");
   c.cartesian.max_rotation_step = config.GetDouble("cartesian.max_rotation_step");
   c.cartesian.min_manipulability = config.GetDouble("cartesian.min_manipulability");

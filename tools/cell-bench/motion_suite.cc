@@ -23,6 +23,7 @@ using cell_motion::ProblemResult;
 struct MotionOptions {
   int problems = 200;
   double timeout_s = 5.0;
+  int path_restarts = 3;  // config/motion.yaml's value
   std::string root;
   std::vector<std::string> kinds;  // empty: all
   bool verbose = false;
@@ -66,6 +67,8 @@ int RunMotion(const MotionOptions& o, const CommonOptions& c, Report& report) {
   config.cell_path = root + "/sim/assets/cell/cell.yaml";
   config.parts_path = root + "/sim/assets/parts";
   config.seed = c.seed == 0 ? 1 : c.seed;
+  // As the cell's service runs (config/motion.yaml): extra searches for paths with corners.
+  config.path_restarts = o.path_restarts;
   auto planner = motion::MotionPlanner::Create(config);
   if (!planner.ok()) {
     std::fprintf(stderr, "cell-bench motion: %s\n",
@@ -135,6 +138,7 @@ int RunMotion(const MotionOptions& o, const CommonOptions& c, Report& report) {
     report.Set(key, summary[key]);
   }
   report.Set("timeout_s", o.timeout_s);
+  report.Set("path_restarts", o.path_restarts);
   nlohmann::json per_kind = nlohmann::json::object();
   FILE* table = c.json_path == "-" ? stderr : stdout;
   std::fprintf(table, "%-10s %8s %8s %12s %12s %10s %10s\n", "kind", "problems", "success",
@@ -160,6 +164,10 @@ SuiteRun AddMotionSuite(CLI::App& suite) {
   auto o = std::make_shared<MotionOptions>();
   suite.add_option("--problems", o->problems, "generated motions")->capture_default_str();
   suite.add_option("--timeout", o->timeout_s, "planning timeout per request, s")
+      ->capture_default_str();
+  suite
+      .add_option("--path-restarts", o->path_restarts,
+                  "extra searches for paths with corners (the cell's config/motion.yaml: 3)")
       ->capture_default_str();
   suite
       .add_option("--kinds", o->kinds,

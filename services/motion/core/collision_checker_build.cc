@@ -34,8 +34,7 @@ absl::StatusOr<std::shared_ptr<const internal::BodyGeometry>> CachedBodyGeometry
     key += ";";
   }
   static absl::Mutex mutex(absl::kConstInit);
-  static auto* cache =
-      new std::map<std::string, std::shared_ptr<const internal::BodyGeometry>>();
+  static auto* cache = new std::map<std::string, std::shared_ptr<const internal::BodyGeometry>>();
   {
     absl::MutexLock lock(&mutex);
     if (auto it = cache->find(key); it != cache->end()) return it->second;

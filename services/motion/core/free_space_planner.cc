@@ -269,7 +269,7 @@ std::vector<Eigen::VectorXd> ShortcutPath(StateChecker& checker, std::vector<Eig
     for (size_t k = 1; k + 1 < path.size(); ++k) {
       if (stop && stop()) return path;
       const Eigen::VectorXd target = 0.5 * (path[k - 1] + path[k + 1]);
-      for (double f : {1.0, 0.5, 0.25}) {
+      for (double f : {1.0, 0.5, 0.25, 0.125}) {
         const Eigen::VectorXd q = path[k] + f * (target - path[k]);
         if (cost(path[k - 1], q) + cost(q, path[k + 1]) >=
             cost(path[k - 1], path[k]) + cost(path[k], path[k + 1]) - 1e-6) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "Eigen/Core"
+#include "services/motion/core/lower_bound.h"
 #include "services/motion/core/motion_planner.h"
 #include "services/motion/core/state_checker.h"
 
@@ -26,7 +27,7 @@ struct FreeSpaceRequest {
   uint64_t seed = 1;
   double search_step = 0.12;  ///< m, metric step of edge checks during the search
   double validation_step = 0.005;
-  int shortcut_iterations = 60;
+  int shortcut_iterations = 150;
   int shortcut_max_failures = 10;
   /// 1 / velocity limit per group joint: shortcuts minimize the velocity-limited time; empty
   /// means Euclidean length.
@@ -58,7 +59,7 @@ FreeSpaceResult PlanBaselineOmpl(StateChecker& checker, const FreeSpaceRequest& 
 struct ShortcutOptions {
   int iterations = 60;    ///< random partial shortcuts tried at most
   int max_failures = 10;  ///< stop after this many tries in a row that bring nothing
-  int pull_rounds = 3;    ///< rounds of pulling waypoints towards their neighbours' midpoint
+  int pull_rounds = 10;   ///< rounds of pulling waypoints towards their neighbours' midpoint
   uint64_t seed = 1;
   Eigen::VectorXd inv_velocity;  ///< see FreeSpaceRequest
 };

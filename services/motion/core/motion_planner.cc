@@ -190,9 +190,10 @@ absl::StatusOr<Plan> MotionPlanner::PlanToPose(const PlanToPoseRequest& request)
     } else {
       plan.outcome = Outcome::kNoIk;
       const Eigen::Vector3d p = request.X_base_tip.translation();
-      plan.reason = absl::StrFormat("no IK solution within the joint limits for %s at [%.3f, "
-                                    "%.3f, %.3f] m",
-                                    impl_->robot->links()[tip].name, p.x(), p.y(), p.z());
+      plan.reason = absl::StrFormat(
+          "no IK solution within the joint limits for %s at [%.3f, "
+          "%.3f, %.3f] m",
+          impl_->robot->links()[tip].name, p.x(), p.y(), p.z());
     }
   }
   // The nearest solutions first, each with a share of what is left of the budget.
@@ -202,8 +203,9 @@ absl::StatusOr<Plan> MotionPlanner::PlanToPose(const PlanToPoseRequest& request)
     Plan attempt;
     attempt.timing = plan.timing;
     const double left = problem.timeout_s - Since(problem.t0);
-    const bool ok = internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal_group, "move",
-                                              &attempt, left / static_cast<double>(goals.size() - g));
+    const bool ok =
+        internal::PlanFreeSegment(*impl_, problem, problem.q_start, goal_group, "move", &attempt,
+                                  left / static_cast<double>(goals.size() - g));
     plan = std::move(attempt);
     plan.failed_segment.clear();
     if (ok) {

@@ -317,6 +317,9 @@ struct MotionPlannerConfig {
   CartesianOptions cartesian{0.002, 0.02, 1e-3, 0.05};
   double sample_dt = 0.008;  ///< s between trajectory points
   uint32_t ik_restarts = 16;
+  /// Extra searches (other seeds) for free segments whose path has corners; the fastest
+  /// time-parameterized one is kept. Cycle time against planning time; 0 = first path.
+  int path_restarts = 0;
 };
 
 class MotionPlanner {

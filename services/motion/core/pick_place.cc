@@ -62,9 +62,8 @@ std::vector<std::string> FixtureSolids(const MotionPlanner::Impl& impl) {
 
 absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) const {
   const Impl& impl = *impl_;
-  CELL_ASSIGN_OR_RETURN(Problem problem, internal::BuildProblem(impl, request.group,
-                                                                request.start, request.scene,
-                                                                request.options));
+  CELL_ASSIGN_OR_RETURN(Problem problem, internal::BuildProblem(impl, request.group, request.start,
+                                                                request.scene, request.options));
   CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(impl, "", "tip_link"));
   CELL_ASSIGN_OR_RETURN(Eigen::VectorXd transfer,
                         internal::GroupPositions(impl, problem.group, request.goal.transfer_goal,
@@ -114,9 +113,9 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
     if (problem.stop && problem.stop()) break;
     // Cartesian steps first (cheap, and they decide whether this IK branch works).
     Plan steps;
-    if (!internal::PlanCartesianSegment(impl, descend, candidates[c], tip,
-                                        {goal.X_base_tcp_grasp}, request.cartesian, "descend",
-                                        SegmentKind::kCartesian, 0, &steps, nullptr)) {
+    if (!internal::PlanCartesianSegment(impl, descend, candidates[c], tip, {goal.X_base_tcp_grasp},
+                                        request.cartesian, "descend", SegmentKind::kCartesian, 0,
+                                        &steps, nullptr)) {
       KeepFailure(steps, 1, &best, &failure);
       continue;
     }
@@ -171,9 +170,8 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
 
 absl::StatusOr<Plan> MotionPlanner::PlanPlace(const PlanPlaceRequest& request) const {
   const Impl& impl = *impl_;
-  CELL_ASSIGN_OR_RETURN(Problem problem, internal::BuildProblem(impl, request.group,
-                                                                request.start, request.scene,
-                                                                request.options));
+  CELL_ASSIGN_OR_RETURN(Problem problem, internal::BuildProblem(impl, request.group, request.start,
+                                                                request.scene, request.options));
   CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(impl, "", "tip_link"));
   const PlaceGoal& goal = request.goal;
   const AttachedIn* held = nullptr;
@@ -181,9 +179,8 @@ absl::StatusOr<Plan> MotionPlanner::PlanPlace(const PlanPlaceRequest& request) c
     if (a.id == goal.attached_object_id) held = &a;
   }
   if (held == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat("goal.attached_object_id = \"",
-                                                   goal.attached_object_id,
-                                                   "\" is not in scene.attached"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "goal.attached_object_id = \"", goal.attached_object_id, "\" is not in scene.attached"));
   }
   if (!(goal.max_insertion_force > 0)) {
     return absl::InvalidArgumentError("goal.max_insertion_force must be > 0");
@@ -220,10 +217,9 @@ absl::StatusOr<Plan> MotionPlanner::PlanPlace(const PlanPlaceRequest& request) c
   for (size_t c = 0; c < candidates.size(); ++c) {
     if (problem.stop && problem.stop()) break;
     Plan steps;
-    if (!internal::PlanCartesianSegment(impl, insert, candidates[c], tip,
-                                        {goal.X_base_tcp_place}, request.cartesian, "insert",
-                                        SegmentKind::kCompliant, goal.max_insertion_force, &steps,
-                                        nullptr)) {
+    if (!internal::PlanCartesianSegment(impl, insert, candidates[c], tip, {goal.X_base_tcp_place},
+                                        request.cartesian, "insert", SegmentKind::kCompliant,
+                                        goal.max_insertion_force, &steps, nullptr)) {
       KeepFailure(steps, 1, &best, &failure);
       continue;
     }
@@ -273,10 +269,9 @@ absl::StatusOr<Plan> MotionPlanner::PlanPlace(const PlanPlaceRequest& request) c
     if (back.norm() > 1e-6) {
       via = internal::RetreatVia(impl, problem, candidates[c], tip, back, 0.15);
     }
-    if (!internal::PlanFreeSegment(impl, problem, problem.q_start, view.GroupOf(candidates[c]),
-                                   "approach", &approach,
-                                   left / static_cast<double>(candidates.size() - c),
-                                   via ? &*via : nullptr)) {
+    if (!internal::PlanFreeSegment(
+            impl, problem, problem.q_start, view.GroupOf(candidates[c]), "approach", &approach,
+            left / static_cast<double>(candidates.size() - c), via ? &*via : nullptr)) {
       KeepFailure(approach, 0, &best, &failure);
       continue;
     }

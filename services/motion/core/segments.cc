@@ -2,7 +2,9 @@
 // and validated against the exact geometry before it joins a plan.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -71,6 +73,18 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
     const bool last = attempt + 1 == kAttempts || !options.blend;
     const auto tt = Clock::now();
     auto timed = TimeParameterize(path, problem.limits, options);
+    if (timed.ok() && kind == PathKind::kDense) {
+      // A dense path the smooth fit cannot follow within 0.1 mrad (an IK step with a kink) is
+      // timed point by point, far slower: allow the fit 1 and then 3 mrad, still validated.
+      const double bound = RestToRestLowerBound(path.front(), path.back(), problem.limits);
+      for (double tolerance : {1e-3, 3e-3}) {
+        if (timed->duration() <= 1.5 * bound) break;
+        TimingOptions looser = options;
+        looser.dense_tolerance = tolerance;
+        auto retimed = TimeParameterize(path, problem.limits, looser);
+        if (retimed.ok() && retimed->duration() < timed->duration()) timed = std::move(retimed);
+      }
+    }
     plan->timing.timing_s += Since(tt);
     if (!timed.ok()) {
       Fail(plan, Outcome::kTimeParameterizationFailed, name, std::string(timed.status().message()));
@@ -197,8 +211,8 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
     }
   }
   if (!via_used) {
-    request.timeout_s = std::max(1e-3, std::min(request.timeout_s,
-                                                problem.timeout_s - Since(problem.t0)));
+    request.timeout_s =
+        std::max(1e-3, std::min(request.timeout_s, problem.timeout_s - Since(problem.t0)));
     const double search_s = result.search_s, simplify_s = result.simplify_s;
     result = PlanFreeSpace(searcher, exact, request);
     result.search_s += search_s;
@@ -217,6 +231,35 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
     case FreeSpaceResult::Status::kNoPath:
       Fail(plan, Outcome::kNoPath, name, result.reason);
       return false;
+  }
+  // Path quality: a few more searches with other seeds when the path has corners, keeping the
+  // one with the shortest time-parameterized duration (MotionPlannerConfig::path_restarts).
+  if (impl.config.path_restarts > 0 && result.path.size() > 2) {
+    auto duration = [&](const std::vector<Eigen::VectorXd>& path) {
+      TimingOptions t;
+      t.sample_dt = impl.config.sample_dt;
+      auto timed = TimeParameterize(path, problem.limits, t);
+      return timed.ok() ? timed->duration() : std::numeric_limits<double>::infinity();
+    };
+    double best = duration(result.path);
+    for (int r = 1; r <= impl.config.path_restarts; ++r) {
+      if ((problem.stop && problem.stop()) || Since(problem.t0) > 0.5 * problem.timeout_s) break;
+      FreeSpaceRequest again = request;
+      again.seed = request.seed + static_cast<uint64_t>(r) * 7919;
+      again.try_direct = false;
+      again.timeout_s =
+          std::max(1e-3, std::min(request.timeout_s, 0.5 * problem.timeout_s - Since(problem.t0)));
+      FreeSpaceResult other = PlanFreeSpace(searcher, exact, again);
+      result.search_s += other.search_s;
+      result.simplify_s += other.simplify_s;
+      result.validate_s += other.validate_s;
+      if (other.status != FreeSpaceResult::Status::kSolved) continue;
+      const double d = duration(other.path);
+      if (d < best) {
+        best = d;
+        result.path = std::move(other.path);
+      }
+    }
   }
   plan->free_path = result.path;
   Segment segment;
