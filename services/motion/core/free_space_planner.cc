@@ -185,6 +185,13 @@ std::vector<Eigen::VectorXd> Search(StateChecker& search, const FreeSpaceRequest
   ob::PlannerPtr planner = MakePlanner(request.planner, si);
   planner->setProblemDefinition(pdef);
   planner->setup();
+  // Short tree extensions: with edges checked at a coarse metric step, many short edges cost
+  // less than few long ones (a long edge into an obstacle is wasted), measured on MBM.
+  if (request.range_fraction > 0) {
+    const double range = request.range_fraction * si->getMaximumExtent();
+    if (auto* rrt = dynamic_cast<og::RRTConnect*>(planner.get())) rrt->setRange(range);
+    if (auto* star = dynamic_cast<og::RRTstar*>(planner.get())) star->setRange(range);
+  }
   ob::PlannerTerminationCondition ptc(
       [&] { return (request.stop && request.stop()) || Since(t0) > request.timeout_s; });
   ob::PlannerStatus status = planner->solve(ptc);
@@ -269,7 +276,7 @@ std::vector<Eigen::VectorXd> ShortcutPath(StateChecker& checker, std::vector<Eig
     for (size_t k = 1; k + 1 < path.size(); ++k) {
       if (stop && stop()) return path;
       const Eigen::VectorXd target = 0.5 * (path[k - 1] + path[k + 1]);
-      for (double f : {1.0, 0.5, 0.25, 0.125}) {
+      for (double f : {1.0, 0.5, 0.25}) {
         const Eigen::VectorXd q = path[k] + f * (target - path[k]);
         if (cost(path[k - 1], q) + cost(q, path[k + 1]) >=
             cost(path[k - 1], path[k]) + cost(path[k], path[k + 1]) - 1e-6) {

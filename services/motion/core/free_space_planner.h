@@ -27,7 +27,10 @@ struct FreeSpaceRequest {
   uint64_t seed = 1;
   double search_step = 0.12;  ///< m, metric step of edge checks during the search
   double validation_step = 0.005;
-  int shortcut_iterations = 150;
+  /// RRTConnect / RRT* extension length as a fraction of the space's largest extent (OMPL's
+  /// default is 0.2); 0 keeps OMPL's.
+  double range_fraction = 0.05;
+  int shortcut_iterations = 60;
   int shortcut_max_failures = 10;
   /// 1 / velocity limit per group joint: shortcuts minimize the velocity-limited time; empty
   /// means Euclidean length.
@@ -59,7 +62,7 @@ FreeSpaceResult PlanBaselineOmpl(StateChecker& checker, const FreeSpaceRequest& 
 struct ShortcutOptions {
   int iterations = 60;    ///< random partial shortcuts tried at most
   int max_failures = 10;  ///< stop after this many tries in a row that bring nothing
-  int pull_rounds = 10;   ///< rounds of pulling waypoints towards their neighbours' midpoint
+  int pull_rounds = 3;    ///< rounds of pulling waypoints towards their neighbours' midpoint
   uint64_t seed = 1;
   Eigen::VectorXd inv_velocity;  ///< see FreeSpaceRequest
 };

@@ -144,6 +144,16 @@ absl::StatusOr<SceneGeometry> BuildScene(const MotionPlanner::Impl& impl, const 
     }
     scene = std::move(*loaded);
     if (in.X_world_base) *X_world_base = *in.X_world_base;
+    // A scene written for another setup of the robot may list ACM entries for links this
+    // model does not have (sensors, other end effectors): they cannot collide, drop them.
+    std::set<std::string> known{"*", "occupancy"};
+    for (const model::Link& link : impl.robot->links()) known.insert(link.name);
+    for (const Obstacle& o : scene.obstacles) known.insert(o.name);
+    std::vector<std::pair<std::string, std::string>> kept;
+    for (auto& pair : scene.allowed) {
+      if (known.count(pair.first) && known.count(pair.second)) kept.push_back(std::move(pair));
+    }
+    scene.allowed = std::move(kept);
   } else {
     if (!in.X_world_base) return Invalid("scene.x_world_base is required");
     *X_world_base = *in.X_world_base;

@@ -58,6 +58,9 @@ class PhysicsWorldImpl final : public PhysicsWorld {
                    const model::PartLibrary& parts, const PhysicsOptions& options);
   ~PhysicsWorldImpl() override;
   PhysicsWorldImpl(const PhysicsWorldImpl&) = delete;
+  /// The Bullet collision world, read-only (motion planning's completeness test compares its
+  /// solids with the planner's world).
+  const btCollisionWorld& collision_world() const { return *world_; }
   PhysicsWorldImpl& operator=(const PhysicsWorldImpl&) = delete;
 
   /// Builds every body. INVALID_ARGUMENT naming the link, solid or part.

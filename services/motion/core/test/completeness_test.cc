@@ -23,23 +23,8 @@
 namespace cell::motion {
 namespace {
 
-// The Bullet world is private to the simulator's PhysicsWorldImpl (sim/core/physics has no
-// accessor for it). An explicit instantiation may name a private member (C++ [temp.spec]/6),
-// which gives this test the member pointer without touching the simulator's code.
-using WorldMember =
-    std::unique_ptr<sim::internal::CellDynamicsWorld> sim::internal::PhysicsWorldImpl::*;
-struct WorldTag {
-  friend WorldMember Get(WorldTag);
-};
-template <WorldMember M>
-struct Expose {
-  friend WorldMember Get(WorldTag) { return M; }
-};
-template struct Expose<&sim::internal::PhysicsWorldImpl::world_>;
-
 const btCollisionWorld& BulletWorld(const sim::PhysicsWorld& world) {
-  const auto& impl = dynamic_cast<const sim::internal::PhysicsWorldImpl&>(world);
-  return *(impl.*Get(WorldTag{}));
+  return dynamic_cast<const sim::internal::PhysicsWorldImpl&>(world).collision_world();
 }
 
 Eigen::Vector3d ToEigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
