@@ -5,8 +5,13 @@
 // loading: without a server.
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
+
+#include "google/protobuf/util/json_util.h"
 
 #include "services/motion/grpc/test/motion_service_fixture.h"
 
@@ -218,6 +223,36 @@ TEST(MotionServiceLoading, EveryRpcIsUnavailableUntilThePlannerIsAttached) {
   mpb::ComputeIkResponse ik;
   EXPECT_EQ(service.ComputeIk(&context, &ik_request, &ik).error_code(),
             grpc::StatusCode::UNAVAILABLE);
+}
+
+}  // namespace
+}  // namespace cell::motion::test
+
+namespace cell::motion::test {
+namespace {
+
+// The README's grpcurl example of PlanToJoints, parsed from README.md as grpcurl would (protobuf
+// JSON), plans successfully: the documentation matches the API.
+TEST_F(MotionServiceTest, ReadmePlanToJointsExampleWorks) {
+  const char* root = std::getenv("CELL_SOURCE_DIR");
+  std::ifstream in(std::string(root != nullptr ? root : ".") + "/README.md");
+  ASSERT_TRUE(in.good()) << "README.md not found";
+  const std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string marker = "cell.motion.v1.MotionPlanner/PlanToJoints";
+  const size_t call = readme.find(marker);
+  ASSERT_NE(call, std::string::npos) << "the README has no PlanToJoints example";
+  const size_t begin = readme.rfind("-d '", call);
+  ASSERT_NE(begin, std::string::npos);
+  const size_t end = readme.find('\'', begin + 4);
+  ASSERT_LT(end, call);
+  mpb::PlanToJointsRequest request;
+  const auto parsed = google::protobuf::util::JsonStringToMessage(
+      readme.substr(begin + 4, end - begin - 4), &request);
+  ASSERT_TRUE(parsed.ok()) << parsed.ToString();
+  auto response = Call(stub(), &mpb::MotionPlanner::Stub::PlanToJoints, request, Long());
+  ASSERT_TRUE(response.ok()) << response.status();
+  EXPECT_EQ(response->plan().outcome(), mpb::PLAN_OUTCOME_SUCCESS) << response->plan().reason();
+  EXPECT_GT(response->plan().duration_s(), response->plan().duration_lower_bound_s());
 }
 
 }  // namespace
