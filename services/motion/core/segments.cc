@@ -242,13 +242,17 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
       return timed.ok() ? timed->duration() : std::numeric_limits<double>::infinity();
     };
     double best = duration(result.path);
+    // Each extra search may take a few times what the first one took (a hard first search
+    // is not repeated at full length), and all of them half of the request's budget at most.
+    const double first_s = result.search_s + result.simplify_s;
     for (int r = 1; r <= impl.config.path_restarts; ++r) {
       if ((problem.stop && problem.stop()) || Since(problem.t0) > 0.5 * problem.timeout_s) break;
       FreeSpaceRequest again = request;
       again.seed = request.seed + static_cast<uint64_t>(r) * 7919;
       again.try_direct = false;
       again.timeout_s =
-          std::max(1e-3, std::min(request.timeout_s, 0.5 * problem.timeout_s - Since(problem.t0)));
+          std::max(1e-3, std::min({request.timeout_s, 0.5 * problem.timeout_s - Since(problem.t0),
+                                   3.0 * first_s + 0.02}));
       FreeSpaceResult other = PlanFreeSpace(searcher, exact, again);
       result.search_s += other.search_s;
       result.simplify_s += other.simplify_s;
