@@ -318,3 +318,38 @@ TEST_F(PlanningTest, CartesianLineIntoTheStretchedArmIsSingular) {
 
 }  // namespace
 }  // namespace cell::motion
+
+namespace cell::motion {
+namespace {
+
+// The call's deadline enters the core as a stop predicate. RRT* (which would refine for its
+// whole 60 s budget) ends once the predicate turns true, here after 200 polls, with the best
+// path it has; a search stopped before it has any path is TIMEOUT, saying it was stopped.
+TEST_F(PlanningTest, StopPredicateEndsPlanning) {
+  PlanToJointsRequest request;
+  request.group = "arm";
+  request.start = Named("home", false);
+  request.goal = Named("bin_view");
+  request.scene = BinStation();
+  request.options.planner = PlannerKind::kRrtStar;
+  request.options.timeout_s = 60;
+  int polls = 0;
+  request.options.stop = [&polls] { return ++polls > 200; };
+  auto plan = planner_->PlanToJoints(request);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->outcome == Outcome::kSuccess || plan->outcome == Outcome::kTimeout)
+      << OutcomeName(plan->outcome) << ": " << plan->reason;
+  EXPECT_GT(polls, 200);
+  EXPECT_LT(plan->planning_time_s, 30.0);  // far below the 60 s budget
+
+  request.options.planner = PlannerKind::kRrtConnect;
+  request.options.stop = [] { return true; };
+  plan = planner_->PlanToJoints(request);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_EQ(plan->outcome, Outcome::kTimeout) << OutcomeName(plan->outcome);
+  EXPECT_NE(plan->reason.find("stopped"), std::string::npos) << plan->reason;
+  EXPECT_TRUE(plan->segments.empty());
+}
+
+}  // namespace
+}  // namespace cell::motion
