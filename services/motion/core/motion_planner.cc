@@ -263,21 +263,14 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
   if (request.targets.empty()) return absl::InvalidArgumentError("targets is empty");
   CELL_ASSIGN_OR_RETURN(int tip, internal::TipLink(*impl_, request.tip_link, "tip_link"));
   PlanningOptions options;
-  SceneIn scene;
-  if (request.scene) scene = *request.scene;
-  Problem problem;
-  if (request.scene) {
-    CELL_ASSIGN_OR_RETURN(
-        problem, internal::BuildProblem(*impl_, request.group, request.seed, scene, options));
-  } else {
-    // Kinematics only: a scene-free problem (no checker).
-    SceneIn empty;
-    empty.X_world_base = Eigen::Isometry3d::Identity();
-    MotionPlanner::Impl bare_impl_view;  // unused: keeps the interface uniform
-    (void)bare_impl_view;
-    CELL_ASSIGN_OR_RETURN(
-        problem, internal::BuildProblem(*impl_, request.group, request.seed, empty, options));
-  }
+  // The seed is checked as a planning start is; without a scene the solutions are not
+  // collision-checked (the base-placed cell is built but unused).
+  SceneIn kinematics_only;
+  kinematics_only.X_world_base = Eigen::Isometry3d::Identity();
+  CELL_ASSIGN_OR_RETURN(
+      Problem problem,
+      internal::BuildProblem(*impl_, request.group, request.seed,
+                             request.scene ? *request.scene : kinematics_only, options));
   ComputeIkResult out;
   out.joint_names = problem.group_names;
   std::optional<internal::StateChecker> exact;

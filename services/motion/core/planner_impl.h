@@ -137,12 +137,6 @@ std::vector<Eigen::VectorXd> IkCandidates(const MotionPlanner::Impl& impl, const
 absl::StatusOr<Problem> WithScene(const MotionPlanner::Impl& impl, const Problem& problem,
                                   const SceneIn& scene);
 
-/// IK for a pose nearest `seed_full`, collision-free in the problem's scene.
-std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,
-                                         const Eigen::VectorXd& seed_full, int tip,
-                                         const Eigen::Isometry3d& X_base_tip, double pos_tol,
-                                         double rot_tol, Contact* last_contact, bool* any_ik);
-
 /// End of the plan's last trajectory (full q), or `q` when the plan has none.
 Eigen::VectorXd PlanEnd(const Problem& problem, const Plan& plan, const Eigen::VectorXd& q);
 

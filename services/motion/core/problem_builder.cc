@@ -15,10 +15,7 @@ namespace {
 
 absl::Status Invalid(const std::string& message) { return absl::InvalidArgumentError(message); }
 
-double Scaling(double value, const char* field) {
-  (void)field;
-  return value > 0.0 ? value : 1.0;
-}
+double Scaling(double value) { return value > 0.0 ? value : 1.0; }
 
 absl::Status CheckScaling(double value, const std::string& field) {
   if (!std::isfinite(value) || value < 0.0 || value > 1.0) {
@@ -339,9 +336,9 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
   if (!checker.ok()) return Invalid(absl::StrCat("scene: ", checker.status().message()));
   p.checker = std::move(*checker);
 
-  const double vs = Scaling(options.velocity_scaling, "v");
-  const double as = Scaling(options.acceleration_scaling, "a");
-  const double js = Scaling(options.jerk_scaling, "j");
+  const double vs = Scaling(options.velocity_scaling);
+  const double as = Scaling(options.acceleration_scaling);
+  const double js = Scaling(options.jerk_scaling);
   const int m = static_cast<int>(p.group.size());
   p.limits.velocity.resize(m);
   p.limits.acceleration.resize(m);

@@ -372,48 +372,4 @@ absl::StatusOr<Problem> WithScene(const MotionPlanner::Impl& impl, const Problem
   return p;
 }
 
-std::optional<Eigen::VectorXd> NearestIk(const MotionPlanner::Impl& impl, const Problem& problem,
-                                         const Eigen::VectorXd& seed_full, int tip,
-                                         const Eigen::Isometry3d& X_base_tip, double pos_tol,
-                                         double rot_tol, Contact* last_contact, bool* any_ik) {
-  StateChecker exact = ExactChecker(impl, problem, seed_full);
-  IkOptions options;
-  options.position_tolerance = pos_tol > 0 ? pos_tol : 1e-4;
-  options.rotation_tolerance = rot_tol > 0 ? rot_tol : 1e-3;
-  options.restarts = static_cast<int>(impl.config.ik_restarts);
-  options.max_solutions = 1;
-  options.seed = problem.seed;
-  options.stop = problem.stop;
-  bool found_any = false;
-  options.accept = [&](const Eigen::VectorXd& q) {
-    found_any = true;
-    Contact c;
-    if (exact.IsFreeFull(q, &c)) return true;
-    if (last_contact != nullptr) *last_contact = c;
-    return false;
-  };
-  auto solutions = SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed_full, options);
-  // Also start from every named pose of the robot (bin view, safe...): the solution branch the
-  // cell's postures use is often not the one nearest the seed's random restarts find.
-  options.restarts = 0;
-  for (const auto& [name, pose] : impl.robot->named_poses()) {
-    Eigen::VectorXd seed = seed_full;
-    for (int qi : problem.group) seed[qi] = pose[qi];
-    for (IkSolution& s : SolveIk(*impl.kinematics, problem.group, tip, X_base_tip, seed, options)) {
-      s.distance_from_seed = 0;
-      for (int qi : problem.group) {
-        s.distance_from_seed += (s.q[qi] - seed_full[qi]) * (s.q[qi] - seed_full[qi]);
-      }
-      s.distance_from_seed = std::sqrt(s.distance_from_seed);
-      solutions.push_back(std::move(s));
-    }
-  }
-  if (any_ik != nullptr) *any_ik = found_any;
-  if (solutions.empty()) return std::nullopt;
-  std::stable_sort(solutions.begin(), solutions.end(), [](const auto& a, const auto& b) {
-    return a.distance_from_seed < b.distance_from_seed;
-  });
-  return solutions.front().q;
-}
-
 }  // namespace cell::motion::internal
