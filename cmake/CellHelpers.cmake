@@ -7,6 +7,32 @@
 #   cell_cc_test(NAME <test> SRCS ... DEPS ... [LABELS ...]) GoogleTest executable, in ctest
 #   cell_proto_library(NAME <name> PROTOS ... [DEPS ...])  one library per proto package
 
+# The shared test data (../shared/testdata next to the repository). A clone made elsewhere
+# (CI's temporary checkout) finds it next to the repository it was cloned from.
+if(NOT CELL_TESTDATA_DIR)
+  set(_candidates ${PROJECT_SOURCE_DIR}/../shared/testdata)
+  find_package(Git QUIET)
+  if(GIT_EXECUTABLE)
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} config --get remote.origin.url
+                    OUTPUT_VARIABLE _origin OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_origin AND IS_DIRECTORY "${_origin}")
+      list(APPEND _candidates ${_origin}/../shared/testdata)
+    endif()
+  endif()
+  foreach(_dir IN LISTS _candidates)
+    if(IS_DIRECTORY ${_dir})
+      get_filename_component(CELL_TESTDATA_DIR ${_dir} REALPATH)
+      break()
+    endif()
+  endforeach()
+  if(NOT CELL_TESTDATA_DIR)
+    message(WARNING "shared test data not found (tried: ${_candidates}); set CELL_TESTDATA_DIR. "
+                    "The tests that read it will fail.")
+    set(CELL_TESTDATA_DIR ${PROJECT_SOURCE_DIR}/../shared/testdata)
+  endif()
+  set(CELL_TESTDATA_DIR ${CELL_TESTDATA_DIR} CACHE PATH "shared test data (MotionBenchMaker, PCL)")
+endif()
+
 # One warnings target for project code (third-party headers are included as SYSTEM).
 add_library(cell_warnings INTERFACE)
 target_compile_options(cell_warnings INTERFACE -Wall -Wextra -Werror)
@@ -48,7 +74,8 @@ function(cell_cc_test)
   endif()
   add_test(NAME ${A_NAME} COMMAND ${A_NAME})
   set_tests_properties(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT 300
-                       ENVIRONMENT "CELL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+                       ENVIRONMENT
+                       "CELL_SOURCE_DIR=${PROJECT_SOURCE_DIR};CELL_TESTDATA_DIR=${CELL_TESTDATA_DIR}")
 endfunction()
 
 # One library per proto package. Generated code lives in the build tree only.

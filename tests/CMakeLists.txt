@@ -7,7 +7,7 @@ function(cell_script_test name)
   cmake_parse_arguments(A "SERIAL" "" "COMMAND;LABELS" ${ARGN})
   add_test(NAME ${name} COMMAND ${A_COMMAND})
   set_tests_properties(${name} PROPERTIES LABELS "${A_LABELS}" TIMEOUT 600
-                       ENVIRONMENT "CELL_SOURCE_DIR=${root};CELL_BIN_DIR=${bin}")
+                       ENVIRONMENT "CELL_SOURCE_DIR=${root};CELL_BIN_DIR=${bin};CELL_TESTDATA_DIR=${CELL_TESTDATA_DIR}")
   if(A_SERIAL)
     set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
@@ -28,4 +28,3 @@ cell_script_test(core_dependency_check_test LABELS unit
   COMMAND bash ${root}/tests/cmake/core_check_test.sh ${root})
 cell_script_test(motion_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/motion_bench_test.sh ${root} ${bin})
-set_tests_properties(motion_bench_test PROPERTIES SKIP_RETURN_CODE 77)

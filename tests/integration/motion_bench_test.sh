@@ -6,13 +6,13 @@
 set -uo pipefail
 root=${1:-$(cd "$(dirname "$0")/../.." && pwd)}
 bin=${2:-$root/build/bin}
-data=${CELL_MBM_DATA:-$root/../shared/testdata/mbm}
+data=${CELL_MBM_DATA:-${CELL_TESTDATA_DIR:-$root/../shared/testdata}/mbm}
 exe=$bin/cell-bench
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 [ -x "$exe" ] || { echo "FAIL: $exe missing"; exit 1; }
 if [ ! -f "$data/panda/panda.urdf" ]; then
-  echo "SKIP: no MotionBenchMaker data at $data (set CELL_MBM_DATA)"; exit 77
+  echo "FAIL: no MotionBenchMaker data at $data (set CELL_TESTDATA_DIR)"; exit 1
 fi
 fail=0
 

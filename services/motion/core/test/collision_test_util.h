@@ -29,8 +29,11 @@ inline std::string SourceDir() {
   return dir != nullptr ? dir : ".";
 }
 
-/// ../shared/testdata/mbm next to the repository.
-inline std::string MbmDir() { return SourceDir() + "/../shared/testdata/mbm"; }
+/// The MotionBenchMaker data: $CELL_TESTDATA_DIR/mbm (ctest sets it), else ../shared/testdata/mbm.
+inline std::string MbmDir() {
+  const char* d = std::getenv("CELL_TESTDATA_DIR");  // set by ctest (cmake/CellHelpers.cmake)
+  return (d != nullptr && *d != 0 ? std::string(d) : SourceDir() + "/../shared/testdata") + "/mbm";
+}
 
 inline std::string ReadFile(const std::string& path) {
   std::ifstream in(path);

@@ -27,7 +27,11 @@ std::string SourceDir() {
   const char* r = std::getenv("CELL_SOURCE_DIR");
   return r ? r : ".";
 }
-std::string PandaDir() { return SourceDir() + "/../shared/testdata/mbm/panda"; }
+std::string PandaDir() {
+  const char* d = std::getenv("CELL_TESTDATA_DIR");  // set by ctest (cmake/CellHelpers.cmake)
+  return (d != nullptr && *d != 0 ? std::string(d) : SourceDir() + "/../shared/testdata") +
+         "/mbm/panda";
+}
 
 std::unique_ptr<model::RobotModel> LoadRobot(const std::string& urdf, const std::string& limits) {
   absl::StatusOr<model::RobotModel> m = model::RobotModel::Load(urdf, limits);
