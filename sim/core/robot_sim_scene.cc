@@ -4,6 +4,7 @@
 #include "absl/strings/str_cat.h"
 #include "services/common/core/status_macros.h"
 #include "sim/core/physics/world.h"
+#include "sim/core/render/fiducial.h"
 #include "sim/core/robot_sim.h"
 #include "sim/core/robot_sim_internal.h"
 
@@ -28,6 +29,19 @@ absl::StatusOr<model::TriangleMesh> MergeShapes(const std::vector<model::PlacedS
   return out;
 }
 
+// The printed tag of a marker plate: the cell's fiducial whose id the plate's name carries
+// ("tag_<id>"), placed where the cell description puts it relative to the plate. None for
+// other solids, plates without a matching fiducial, or families the renderer cannot print.
+FiducialTexture MarkerTexture(const model::CellDescription& cell, const model::Solid& solid) {
+  if (solid.category != "marker" || solid.name.rfind("tag_", 0) != 0) return {};
+  for (const model::Fiducial& f : cell.fiducials) {
+    if (solid.name != absl::StrCat("tag_", f.id)) continue;
+    auto t = AprilTagTexture(f.family, f.id, f.size, solid.X_W_solid.inverse() * f.X_W_tag);
+    if (t.ok()) return *std::move(t);
+  }
+  return {};
+}
+
 }  // namespace
 
 absl::Status RobotSim::BuildRenderSceneLocked() {
@@ -47,6 +61,7 @@ absl::Status RobotSim::BuildRenderSceneLocked() {
     CELL_ASSIGN_OR_RETURN(model::TriangleMesh mesh, MergeShapes(solid.shapes));
     Surface surface;
     surface.material = solid.material;
+    surface.fiducial = MarkerTexture(cell_, solid);
     CELL_ASSIGN_OR_RETURN(const int id, renderer_->AddObject(mesh, surface));
     solid_objects_[solid.name] = id;
     renderer_->SetPose(id, solid.X_W_solid);

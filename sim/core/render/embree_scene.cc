@@ -49,6 +49,33 @@ void ApplySurface(SceneObject& o, const Surface& surface) {
   o.stain_threshold = StainThreshold(surface.stain_coverage);
 }
 
+absl::Status ValidateFiducial(const FiducialTexture& f) {
+  if (f.cells == 0) return absl::OkStatus();
+  if (f.cells < 0 || f.cells > 64) {
+    return OutOfRange("fiducial.cells", f.cells, "[0, 64]");
+  }
+  if (f.black.size() != static_cast<size_t>(f.cells) * f.cells) {
+    return absl::InvalidArgumentError(absl::StrCat("surface fiducial.black has ", f.black.size(),
+                                                   " cells for a ", f.cells, " x ", f.cells,
+                                                   " grid"));
+  }
+  if (!(f.cell_size > 0.0) || !std::isfinite(f.cell_size)) {
+    return OutOfRange("fiducial.cell_size", f.cell_size, "(0, inf)");
+  }
+  if (!(f.face_tolerance > 0.0) || !std::isfinite(f.face_tolerance)) {
+    return OutOfRange("fiducial.face_tolerance", f.face_tolerance, "(0, inf)");
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!(f.black_albedo[i] >= 0.0 && f.black_albedo[i] <= 1.0)) {
+      return OutOfRange("fiducial.black_albedo", f.black_albedo[i], "[0, 1]");
+    }
+  }
+  if (!f.X_object_T.matrix().allFinite()) {
+    return absl::InvalidArgumentError("surface fiducial.X_object_T is not finite");
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status ValidateSurface(const Surface& s) {
@@ -79,7 +106,7 @@ absl::Status ValidateSurface(const Surface& s) {
   if (!(s.stain_specular >= 0.0 && s.stain_specular <= 1.0)) {
     return OutOfRange("stain_specular", s.stain_specular, "[0, 1]");
   }
-  return absl::OkStatus();
+  return ValidateFiducial(s.fiducial);
 }
 
 Surface ClampSurface(const Surface& s) {
@@ -98,6 +125,8 @@ Surface ClampSurface(const Surface& s) {
       std::isfinite(s.stain_scale) && s.stain_scale > 0.0 ? s.stain_scale : d.stain_scale;
   out.stain_darkness = clamp(s.stain_darkness, 0.0, 1.0, d.stain_darkness);
   out.stain_specular = clamp(s.stain_specular, 0.0, 1.0, d.stain_specular);
+  // A fiducial that does not validate is dropped (there is no meaningful clamp of a bit grid).
+  if (!ValidateFiducial(s.fiducial).ok()) out.fiducial = FiducialTexture();
   return out;
 }
 

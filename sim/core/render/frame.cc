@@ -16,6 +16,30 @@ namespace {
 // (a box given 8 shared vertices) shade with the face normal.
 constexpr float kSmoothCos = 0.9f;
 
+// The fraction of the pixel's footprint on a fiducial's printed face that is black: the face
+// point p_O and the footprint's axes (the hit point's change per pixel in u and v, object
+// frame) sampled 4 x 4 over the pixel, as a camera integrates light over its pixel. 0 for hits
+// off the printed face.
+float BlackFraction(const FrameObject& fo, const Eigen::Vector3f& p_O, const Eigen::Vector3f& n_O,
+                    const Eigen::Vector3f& du_O, const Eigen::Vector3f& dv_O) {
+  const FiducialTexture& f = *fo.fiducial;
+  if ((fo.R_TO.row(2) * n_O).value() < 0.9f) return 0.0f;  // not the printed face
+  const Eigen::Vector3f p_T = fo.R_TO * p_O + fo.p_TO;
+  if (std::abs(p_T.z()) > static_cast<float>(f.face_tolerance)) return 0.0f;
+  const Eigen::Vector3f du = fo.R_TO * du_O, dv = fo.R_TO * dv_O;
+  const float inv = 1.0f / static_cast<float>(f.cell_size), half = 0.5f * f.cells;
+  int black = 0;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      const Eigen::Vector3f q = p_T + (0.25f * i - 0.375f) * du + (0.25f * j - 0.375f) * dv;
+      const float col = q.x() * inv + half, row = -q.y() * inv + half;
+      if (!(col >= 0.0f && row >= 0.0f && col < f.cells && row < f.cells)) continue;
+      black += f.black[static_cast<size_t>(row) * f.cells + static_cast<size_t>(col)] != 0;
+    }
+  }
+  return black / 16.0f;
+}
+
 void TraceTile(const FrameInput& in, int tx, int ty, Lanes& s) {
   const int w = in.camera->width, h = in.camera->height;
   alignas(64) RTCRayHit16 rh;
@@ -107,6 +131,25 @@ void TraceTile(const FrameInput& in, int tx, int ty, Lanes& s) {
     s.ab[k] = fo.albedo.z();
     s.ks[k] = fo.specular;
     s.shininess[k] = fo.shininess;
+    if (fo.fiducial != nullptr) {
+      // The pixel's footprint on the face's plane: p = o + (t zc) r with r the ray scaled to
+      // optical z = 1, so dp/du = t zc (r_u - (n · r_u) / (n · r) r), r_u = R_WC x / fx.
+      const Eigen::Vector3f r = d / s.zc[k];
+      const float scale = rh.ray.tfar[k] * s.zc[k], nr = n_geom.dot(r);
+      const Eigen::Vector3f ru = in.R_WC.col(0) / static_cast<float>(in.camera->fx);
+      const Eigen::Vector3f rv = in.R_WC.col(1) / static_cast<float>(in.camera->fy);
+      const Eigen::Vector3f du = scale * (ru - (n_geom.dot(ru) / nr) * r);
+      const Eigen::Vector3f dv = scale * (rv - (n_geom.dot(rv) / nr) * r);
+      const Eigen::Matrix3f R_OW = fo.R_WO.transpose();
+      const float black = BlackFraction(
+          fo, b * o.vertices[tri[0]] + u * o.vertices[tri[1]] + v * o.vertices[tri[2]], n_geom_O,
+          R_OW * du, R_OW * dv);
+      if (black > 0.0f) {
+        s.ar[k] += black * (fo.black_albedo.x() - s.ar[k]);
+        s.ag[k] += black * (fo.black_albedo.y() - s.ag[k]);
+        s.ab[k] += black * (fo.black_albedo.z() - s.ab[k]);
+      }
+    }
     if (std::isfinite(fo.stain_threshold)) {
       const Eigen::Vector3f p_O =
           (b * o.vertices[tri[0]] + u * o.vertices[tri[1]] + v * o.vertices[tri[2]]) *
@@ -272,6 +315,13 @@ std::vector<FrameObject> SnapshotObjects(const std::vector<std::unique_ptr<Scene
     f.shininess = static_cast<float>(m.shininess);
     f.stain_threshold = o.stain_threshold;
     f.inv_stain_scale = static_cast<float>(1.0 / o.surface.stain_scale);
+    if (o.surface.fiducial.cells > 0) {
+      const Eigen::Isometry3d X_TO = o.surface.fiducial.X_object_T.inverse();
+      f.fiducial = &o.surface.fiducial;
+      f.R_TO = X_TO.linear().cast<float>();
+      f.p_TO = X_TO.translation().cast<float>();
+      f.black_albedo = o.surface.fiducial.black_albedo.cast<float>();
+    }
   }
   return out;
 }

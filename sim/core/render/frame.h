@@ -41,6 +41,10 @@ struct FrameObject {
   float specular = 0.0f, stain_specular = 0.0f, shininess = 1.0f;
   float stain_threshold = 0.0f;  ///< +inf: no stains
   float inv_stain_scale = 1.0f;
+  const FiducialTexture* fiducial = nullptr;  ///< null: no printed marker
+  Eigen::Matrix3f R_TO;                       ///< fiducial frame from the object frame
+  Eigen::Vector3f p_TO;
+  Eigen::Vector3f black_albedo;
 };
 
 std::vector<FrameObject> SnapshotObjects(const std::vector<std::unique_ptr<SceneObject>>& objects);

@@ -23,6 +23,22 @@
 
 namespace cell::sim {
 
+/// A printed fiducial (a square grid of black and white cells) on one planar face of an
+/// object. Frame T (X_object_T) has its origin at the grid centre, z out of the printed face; the
+/// printed image's x (columns) runs along +x_T and its y (rows, downward in the image) along
+/// -y_T, so the print reads unmirrored to a viewer in front of the face. Hits on the object
+/// within `face_tolerance` of T's z = 0 plane, on faces whose outward normal is +z_T, inside the
+/// grid, take `black_albedo` where the cell is black (the material's albedo elsewhere),
+/// averaged over the pixel's footprint (4 x 4 samples), as a camera integrates its pixel.
+struct FiducialTexture {
+  int cells = 0;               ///< grid edge in cells; 0: no fiducial
+  std::vector<uint8_t> black;  ///< cells · cells, row-major from the image's top-left, 1 = black
+  double cell_size = 0.0;      ///< m, edge of one cell
+  Eigen::Isometry3d X_object_T = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d black_albedo = Eigen::Vector3d::Constant(0.04);  ///< printed black, linear
+  double face_tolerance = 2e-4;                                    ///< m
+};
+
 /// Appearance of one object. `stain_*` paint oil stains / dark spots as 3D Perlin noise in the
 /// object's own frame, so they move with it.
 struct Surface {
@@ -32,6 +48,7 @@ struct Surface {
   uint32_t stain_seed = 0;
   double stain_darkness = 0.6;  ///< albedo multiplier reduction in stains, [0, 1]
   double stain_specular = 0.6;  ///< specular fraction inside stains (oil is shiny)
+  FiducialTexture fiducial;     ///< printed marker on one face (none by default)
 };
 
 /// A point light. Irradiance falls off with the squared distance: intensity 1 lights a surface
