@@ -43,3 +43,19 @@ if(NOT TARGET cell_ompl)
                                             Boost::filesystem Boost::system)
   add_library(cell::ompl ALIAS cell_ompl)
 endif()
+
+# Perception: PCL (only the components used: asking for all of them pulls VTK and its MPI
+# targets), OpenCV's DNN, surface_matching (a baseline) and calib3d, AprilTag, OpenSSL's
+# SHA-256 for model cache keys.
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features registration
+             sample_consensus filters io)
+if(NOT TARGET cell_pcl)
+  add_library(cell_pcl INTERFACE IMPORTED GLOBAL)
+  target_include_directories(cell_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(cell_pcl INTERFACE ${PCL_DEFINITIONS})
+  target_link_libraries(cell_pcl INTERFACE ${PCL_LIBRARIES})
+  add_library(cell::pcl ALIAS cell_pcl)
+endif()
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs dnn calib3d surface_matching)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+find_package(OpenSSL REQUIRED)

@@ -69,7 +69,7 @@ ARG RUNTIME_PACKAGES="\
  libpcl-keypoints1.13 libpcl-octree1.13 libpcl-recognition1.13 libpcl-registration1.13 \
  libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-segmentation1.13 libpcl-surface1.13 \
  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 \
- libopencv-features2d406 libopencv-flann406 libopencv-contrib406 \
+ libopencv-features2d406 libopencv-flann406 libopencv-contrib406 libopencv-dnn406 \
  libompl16 libfcl0.7 libccd2 liboctomap1.9 libassimp5 libtinyxml2-9 \
  libboost-serialization1.74.0 libboost-filesystem1.74.0 \
  libbullet3.24 libbullet-extras3.24 libembree3-3 libceres3 \

@@ -1,0 +1,17 @@
+# Perception core, one library per module (each module's targets are in its own fragment):
+#   pose.cmake        cell::perception_cloud (clouds, neighbour grid, prepared scene, ICP) and
+#                     cell::perception_ppf (PPF estimator)
+#   fpfh.cmake        cell::perception_fpfh (FPFH + RANSAC estimator, PCL)
+#   estimators.cmake  cell::perception_estimators (the factory over both)
+#   model.cmake       cell::perception_model (part model library, cache, symmetries, ADD-S)
+#   scene.cmake       cell::perception_scene (depth to cloud, bin ROI, segmenters)
+#   overlay.cmake     cell::perception_overlay (detections drawn on the camera image)
+#   detect.cmake      cell::perception_core (the DetectParts pipeline, localization)
+include(${CMAKE_CURRENT_LIST_DIR}/pose.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/fpfh.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/estimators.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/model.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/scene.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/overlay.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/detect.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/localization.cmake)
