@@ -1,6 +1,7 @@
 // cellctl: the cell's command-line client.
 //   cellctl health ADDRESS      exit 0 SERVING, 1 NOT_SERVING, 3 unreachable (docker HEALTHCHECK)
 //   cellctl status              health and identity of every service
+//   cellctl detect              one wrist-camera frame through DetectParts (table, JSON, PNG)
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -8,6 +9,7 @@
 #include "CLI/CLI.hpp"
 #include "nlohmann/json.hpp"
 #include "services/common/core/config.h"
+#include "tools/cellctl/detect.h"
 #include "tools/cellctl/health.h"
 #include "tools/cellctl/services.h"
 
@@ -99,10 +101,41 @@ int main(int argc, char** argv) {
   status->add_option("--timeout-ms", timeout_ms, "deadline of each call")->capture_default_str();
   status->add_flag("--json", json, "print JSON instead of a table");
 
+  cell::cellctl::DetectOptions detect_options;
+  CLI::App* detect = app.add_subcommand(
+      "detect",
+      "capture a frame at the robot and find parts in the bin with DetectParts: prints rank, "
+      "type, position (mm), roll-pitch-yaw (deg), score, visibility, pickability and "
+      "rejection of each instance (base frame); X_base_camera is the frame's nominal pose");
+  detect->add_option("--robot", detect_options.robot, "robot (cell.robot.v1.Robot) host:port")
+      ->capture_default_str();
+  detect->add_option("--perception", detect_options.perception, "perception host:port")
+      ->capture_default_str();
+  detect->add_option("--part-type", detect_options.part_types, "part type to find (repeatable)")
+      ->capture_default_str();
+  detect->add_option("--cell", detect_options.cell,
+                     "cell description with the bin (default sim/assets/cell/cell.yaml)");
+  detect->add_option("--parts-dir", detect_options.parts_dir,
+                     "part library, meshes for --png (default sim/assets/parts)");
+  detect->add_flag("--json", detect_options.json, "print the response as JSON");
+  detect->add_flag("--pickable-only", detect_options.pickable_only,
+                   "leave the rejected instances out");
+  detect->add_option("--png", detect_options.png,
+                     "write the camera image with the detections drawn to this PNG file");
+  detect->add_option("--timeout-ms", detect_options.timeout_ms, "deadline of each call")
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (detect->parsed()) {
+    if (detect_options.timeout_ms <= 0) {
+      std::cerr << "cellctl: --timeout-ms " << detect_options.timeout_ms << " must be > 0\n";
+      return 2;
+    }
+    return cell::cellctl::RunDetect(detect_options, argv[0]);
   }
   if (timeout_ms <= 0) {
     std::cerr << "cellctl: --timeout-ms " << timeout_ms << " must be > 0\n";

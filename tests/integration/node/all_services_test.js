@@ -16,6 +16,7 @@
 //   reflection lists grpc.health.v1.Health, cell.admin.v1.Admin and the service's own API
 //   cell.admin.v1.Admin/GetInfo, called by name, names the service and the real port
 //   one RPC of each of its own API services, not built yet, called by name, is UNIMPLEMENTED
+//   (for a fully built API: real calls by name answer their expected code)
 //   /metrics has grpc_server_handled_total{method=GetInfo,code="OK"} and
 //     grpc_server_handling_seconds for GetInfo
 // then SIGTERM to all: each exits with code 0 within 10 s.
@@ -41,6 +42,8 @@ const { GrpcReflection } = require('grpc-js-reflection-client');
 //   each must answer UNIMPLEMENTED (code 12), and /metrics must count it so. When the issue
 //   that implements one lands, pick another RPC that is still unimplemented, or replace the
 //   check by a real call.
+// `calls` (optional): unary RPCs of a built API called by name with `request`; each must answer
+//   `code` ('OK' or a status name) and, when `details` is given, a message containing it.
 // `deps`: flags that point the service at the instances started before it (never at the
 //   default ports, where a `tools/cell up` cell may be running).
 const SERVICES = [
@@ -67,7 +70,16 @@ const SERVICES = [
   {
     id: 'perception', bin: 'cell-perception',
     own: ['cell.perception.v1.Perception'],
-    unimplemented: ['cell.perception.v1.Perception/DetectParts'],
+    // Every Perception RPC is built (issue 5): DetectParts, LocateFixture, LocateStation,
+    // LoadPartModel, ListPartModels. Its part models load in the background after SERVING.
+    unimplemented: [],
+    // Real calls instead: the library listing answers, and a request without a frame is
+    // refused naming the field (no frame is needed to see the service validate).
+    calls: [
+      { rpc: 'cell.perception.v1.Perception/ListPartModels', request: {}, code: 'OK' },
+      { rpc: 'cell.perception.v1.Perception/DetectParts', request: {}, code: 'INVALID_ARGUMENT',
+        details: 'frame is unset' },
+    ],
     deps: {},
   },
   {
@@ -575,6 +587,35 @@ async function checkService(svc, ready) {
           `expected UNIMPLEMENTED (12)`);
       }
       ok(svc.id, `${full} by name is UNIMPLEMENTED (12) ${JSON.stringify(call.error.details)}`);
+    }
+
+    // (d') Real calls of built RPCs, by name, answer the expected code.
+    for (const c of svc.calls || []) {
+      const [apiName, method] = c.rpc.split('/');
+      let api;
+      try {
+        api = await reflectedClient(refl, address, apiName);
+      } catch (e) {
+        throw new CheckFailure(svc.id, 'call', e.message);
+      }
+      clients.push(api);
+      let call;
+      try {
+        call = await callByName(api, apiName, method, c.request);
+      } catch (e) {
+        throw new CheckFailure(svc.id, 'call', e.message);
+      }
+      const code = call.error ? statusName(call.error.code) : 'OK';
+      const details = call.error ? String(call.error.details) : '';
+      if (code !== c.code) {
+        throw new CheckFailure(svc.id, 'call', `${c.rpc} answered ${code} ${JSON.stringify(details)}, ` +
+          `expected ${c.code}`);
+      }
+      if (c.details && !details.includes(c.details)) {
+        throw new CheckFailure(svc.id, 'call', `${c.rpc} answered ${code} with ` +
+          `${JSON.stringify(details)}, expected it to contain ${JSON.stringify(c.details)}`);
+      }
+      ok(svc.id, `${c.rpc} by name answers ${code}${details ? ` ${JSON.stringify(details)}` : ''}`);
     }
 
     // (e) /metrics counts the calls just made.
