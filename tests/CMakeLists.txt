@@ -28,3 +28,7 @@ cell_script_test(core_dependency_check_test LABELS unit
   COMMAND bash ${root}/tests/cmake/core_check_test.sh ${root})
 cell_script_test(motion_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/motion_bench_test.sh ${root} ${bin})
+cell_script_test(perception_bench_test LABELS integration
+  COMMAND bash ${root}/tests/integration/perception_bench_test.sh ${root} ${bin})
+cell_script_test(pose_bench_test LABELS integration
+  COMMAND bash ${root}/tests/integration/pose_bench_test.sh ${root} ${bin})

@@ -8,9 +8,7 @@
 namespace {
 
 // Suites of bench.md that later issues build; asking for one says so instead of measuring a stub.
-const std::map<std::string, std::string> kPlanned = {{"pose", "perception (issue 5)"},
-                                                     {"perception", "perception (issue 5)"},
-                                                     {"grasp", "grasp planning (issue 6)"},
+const std::map<std::string, std::string> kPlanned = {{"grasp", "grasp planning (issue 6)"},
                                                      {"cycle", "the cell supervisor (issue 7)"},
                                                      {"calibration", "calibration (issue 8)"}};
 
@@ -19,7 +17,8 @@ const std::map<std::string, std::string> kPlanned = {{"pose", "perception (issue
 int main(int argc, char** argv) {
   if (argc >= 2 && kPlanned.count(argv[1]) > 0) {
     std::cerr << "cell-bench: suite '" << argv[1] << "' is not built yet: it comes with "
-              << kPlanned.at(argv[1]) << ". Available suites: rpc, sim, mbm, motion\n";
+              << kPlanned.at(argv[1])
+              << ". Available suites: rpc, sim, mbm, motion, pose, perception\n";
     return 2;
   }
   CLI::App app(
@@ -43,6 +42,10 @@ int main(int argc, char** argv) {
       cell::bench::AddMbmSuite);
   add("motion", "motion planning of the cell's own motions (bin, fixture, conveyor, door)",
       cell::bench::AddMotionSuite);
+  add("pose", "6D pose of a model in a point-cloud scene (files), against PCL and OpenCV PPF",
+      cell::bench::AddPoseSuite);
+  add("perception", "DetectParts on simulated bins of parts, scored against the simulator's truth",
+      cell::bench::AddPerceptionSuite);
   std::string planned;
   for (const auto& [name, what] : kPlanned) planned += "  " + name + ": " + what + "\n";
   app.footer("Suites still to come:\n" + planned);

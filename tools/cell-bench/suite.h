@@ -23,5 +23,7 @@ SuiteRun AddRpcSuite(CLI::App& suite);
 SuiteRun AddSimSuite(CLI::App& suite);
 SuiteRun AddMbmSuite(CLI::App& suite);
 SuiteRun AddMotionSuite(CLI::App& suite);
+SuiteRun AddPoseSuite(CLI::App& suite);
+SuiteRun AddPerceptionSuite(CLI::App& suite);
 
 }  // namespace cell::bench
