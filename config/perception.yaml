@@ -31,11 +31,11 @@ max_free_space_violation: 0.1
 max_position_stddev: 0.002       # m
 max_rotation_stddev: 0.02        # rad
 voxel: 0.0                       # m, voting sampling; 0 = the models' sampling
-refine_voxel: 0.0025             # m, ICP sampling
+refine_voxel: 0.003              # m, ICP sampling
 scene_cloud_voxel: 0.003         # m, returned scene cloud
 fit_tolerance: 0.003             # m
 hypotheses_per_segment: 6
-max_refined: 30                  # candidate places refined by ICP per frame
+max_refined: 12                  # candidate places refined by ICP per frame
 min_segment_points: 40
 max_segments: 40
 threads: 2                       # the cell PC has two cores

@@ -140,14 +140,16 @@ ENTRYPOINT ["cell-motion", "--config", "/usr/share/cell/config/motion.yaml", "--
 
 FROM runtime-base AS perception
 COPY --from=build /src/build/bin/cell-perception /usr/local/bin/cell-perception
-COPY config/perception.yaml /etc/cell/perception.yaml
+# Its config names the part library and the cell relative to itself (../sim/assets), so it sits
+# beside them.
+COPY config/perception.yaml /usr/share/cell/config/perception.yaml
 RUN if ldd /usr/local/bin/cell-perception /usr/local/bin/cellctl | grep 'not found'; then \
       echo 'runtime-base lacks the libraries above: add their Debian packages to RUNTIME_PACKAGES' >&2; exit 1; fi
 USER 10001:10001
 EXPOSE 50052 9102
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
   CMD ["cellctl", "health", "127.0.0.1:50052", "--timeout-ms", "3000"]
-ENTRYPOINT ["cell-perception", "--config", "/etc/cell/perception.yaml", "--grpc-address", "0.0.0.0:50052", "--metrics-address", "0.0.0.0:9102"]
+ENTRYPOINT ["cell-perception", "--config", "/usr/share/cell/config/perception.yaml", "--grpc-address", "0.0.0.0:50052", "--metrics-address", "0.0.0.0:9102"]
 
 FROM runtime-base AS grasp
 COPY --from=build /src/build/bin/cell-grasp /usr/local/bin/cell-grasp

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -143,10 +144,21 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
   }
   const float vote_voxel =
       config_.voxel > 0.0f ? config_.voxel : static_cast<float>(0.04 * min_diameter);
-  const PreparedScene fine =
-      PrepareScene(GatherPoints(cloud, foreground), config_.refine_voxel, 0.012f, cloud.camera_B);
   result.timings.preprocess = Since(t);
   if (stopped()) return deadline;
+  // The fine scene (for ICP and the returned cloud) is built on a second thread while the
+  // segmentation runs on this one; its time counts to the segmentation stage.
+  PreparedScene fine;
+  std::thread fine_thread([&] {
+    fine =
+        PrepareScene(GatherPoints(cloud, foreground), config_.refine_voxel, 0.012f, cloud.camera_B);
+  });
+  struct Joiner {
+    std::thread& t;
+    ~Joiner() {
+      if (t.joinable()) t.join();
+    }
+  } join_fine{fine_thread};
 
   // 2. Segmentation into instances.
   t = Clock::now();
@@ -176,6 +188,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
       segments.push_back(std::move(s));
     }
   }
+  fine_thread.join();
   result.timings.segmentation = Since(t);
   if (stopped()) return deadline;
 
@@ -192,6 +205,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
     if (stopped()) return;
     EstimateRequest er;
     er.max_hypotheses = config_.hypotheses_per_segment;
+    er.reference_step = config_.reference_step;
     er.threads = 1;
     er.stop = r.stop;
     hypotheses[i] = tasks[i].estimator->Estimate(segments[tasks[i].segment], er);

@@ -104,13 +104,14 @@ struct DetectorConfig {
   double max_position_stddev = 0.002;     ///< m, above: UNCERTAIN_POSE
   double max_rotation_stddev = 0.02;      ///< rad, above: UNCERTAIN_POSE
   float voxel = 0.0f;                ///< scene sampling for voting, m; 0 = the models' sampling
-  float refine_voxel = 0.0025f;      ///< scene sampling for ICP and the returned cloud, m
+  float refine_voxel = 0.003f;       ///< scene sampling for ICP and the returned cloud, m
   float scene_cloud_voxel = 0.003f;  ///< returned cloud, m (never finer than refine_voxel)
   float fit_tolerance = 0.003f;      ///< m, a model point explained by a measured depth
   int hypotheses_per_segment = 6;    ///< from the estimator, per segment and part type
-  int max_refined = 20;              ///< places (after a coarse check) refined by ICP
+  int reference_step = 10;           ///< PPF reference points: every k-th point of a segment
+  int max_refined = 12;              ///< places (after a coarse check) refined by ICP
   double min_coarse_score = 0.35;    ///< coarse fit score a place needs to be refined
-  int icp_points = 500;              ///< model points used by ICP (evenly subsampled)
+  int icp_points = 400;              ///< model points used by ICP (evenly subsampled)
   int min_segment_points = 40;       ///< voting-voxel points; smaller segments are skipped
   int max_segments = 40;             ///< largest segments searched
   int threads = 2;
