@@ -3,9 +3,5 @@
 # main.cc wires.
 add_subdirectory(core)
 add_subdirectory(grpc)
-if(TARGET cell_perception_grpc)
-  cell_cc_binary(NAME cell-perception SRCS main.cc
-    DEPS cell::perception_grpc cell::perception_dnn cell::common_grpc cell::perception_proto)
-else()
-  message(WARNING "cell-perception is not built: a perception core library is missing")
-endif()
+cell_cc_binary(NAME cell-perception SRCS main.cc
+  DEPS cell::perception_grpc cell::perception_dnn cell::common_grpc cell::perception_proto)

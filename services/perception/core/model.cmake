@@ -1,23 +1,18 @@
 # model module: the part model library (mesh loading, sampling, diameter, symmetries, the
 # content-keyed disk cache, pose-error metrics) and the learned (ONNX) segmenter.
-#
-# The model library builds each part's estimator through the factory, so it exists once the
-# factory does (estimators.cmake is included before this file). The DNN segmenter links the
-# scene library by name (scene.cmake comes after this file, so no TARGET check is possible).
-if(TARGET cell_perception_estimators AND TARGET cell_perception_cloud)
-  cell_cc_library(NAME perception_model CORE
-    SRCS part_model.cc model_sampling.cc symmetry.cc model_cache.cc pose_error.cc
-    PUBLIC_DEPS cell::perception_cloud cell::model Eigen3::Eigen absl::status absl::statusor
-    DEPS cell::perception_estimators OpenSSL::Crypto absl::strings)
+# The model library builds each part's estimator through the factory.
+cell_cc_library(NAME perception_model CORE
+  SRCS part_model.cc model_sampling.cc symmetry.cc model_cache.cc pose_error.cc
+  PUBLIC_DEPS cell::perception_cloud cell::model Eigen3::Eigen absl::status absl::statusor
+  DEPS cell::perception_estimators OpenSSL::Crypto absl::strings)
 
-  if(CELL_BUILD_TESTS)
-    cell_cc_test(NAME perception_model_test
-      SRCS test/part_model_test.cc
-      DEPS cell::perception_model cell::model absl::strings)
-    cell_cc_test(NAME perception_pose_error_test
-      SRCS test/pose_error_test.cc
-      DEPS cell::perception_model cell::model)
-  endif()
+if(CELL_BUILD_TESTS)
+  cell_cc_test(NAME perception_model_test
+    SRCS test/part_model_test.cc
+    DEPS cell::perception_model cell::model absl::strings)
+  cell_cc_test(NAME perception_pose_error_test
+    SRCS test/pose_error_test.cc
+    DEPS cell::perception_model cell::model)
 endif()
 
 cell_cc_library(NAME perception_dnn CORE

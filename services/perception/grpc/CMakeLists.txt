@@ -14,21 +14,18 @@ if(CELL_BUILD_TESTS)
     DEPS cell::perception_grpc_convert)
 endif()
 
-# The service needs the whole core (each module's library exists once its owner filled it).
-if(TARGET cell_perception_core AND TARGET cell_perception_model AND TARGET cell_perception_scene
-   AND TARGET cell_perception_dnn AND TARGET cell_perception_localization)
-  cell_cc_library(NAME perception_grpc
-    SRCS perception_service.cc
-    PUBLIC_DEPS cell::perception_grpc_convert cell::perception_core cell::perception_model
-                cell::perception_scene cell::perception_localization cell::common_grpc
-                spdlog::spdlog)
-  if(CELL_BUILD_TESTS)
-    cell_cc_test(NAME perception_grpc_test LABELS unit
-      SRCS test/perception_grpc_test.cc test/perception_grpc_errors_test.cc
-      DEPS cell::perception_grpc)
-    # End to end on simulator frames (RobotSim in-process).
-    cell_cc_test(NAME perception_grpc_detect_test LABELS unit
-      SRCS test/perception_detect_test.cc
-      DEPS cell::perception_grpc cell::sim_grpc cell::sim_core)
-  endif()
+# The service over the whole core.
+cell_cc_library(NAME perception_grpc
+  SRCS perception_service.cc
+  PUBLIC_DEPS cell::perception_grpc_convert cell::perception_core cell::perception_model
+              cell::perception_scene cell::perception_localization cell::common_grpc
+              spdlog::spdlog)
+if(CELL_BUILD_TESTS)
+  cell_cc_test(NAME perception_grpc_test LABELS unit
+    SRCS test/perception_grpc_test.cc test/perception_grpc_errors_test.cc
+    DEPS cell::perception_grpc)
+  # End to end on simulator frames (RobotSim in-process).
+  cell_cc_test(NAME perception_grpc_detect_test LABELS unit
+    SRCS test/perception_detect_test.cc
+    DEPS cell::perception_grpc cell::sim_grpc cell::sim_core)
 endif()
