@@ -35,7 +35,7 @@ refine_voxel: 0.003              # m, ICP sampling
 scene_cloud_voxel: 0.003         # m, returned scene cloud
 fit_tolerance: 0.003             # m
 hypotheses_per_segment: 6
-max_refined: 12                  # candidate places refined by ICP per frame
+max_refined: 8                   # candidate places refined by ICP per frame
 min_segment_points: 40
 max_segments: 40
 threads: 2                       # the cell PC has two cores

@@ -124,6 +124,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
       if (!fit.refined && fit.floor_seen) {
         // No wall in view (the camera straight above the bin): the floor still gives z.
         bin->X_B_bin.translation() += fit.floor_offset * bin->X_B_bin.linear().col(2);
+        result.bin_refined = true;  // in height only: the response's pose is not the request's
         absl::StrAppend(&result.bin_fit, "; floor height from the floor (",
                         absl::StrFormat("%+.1f", 1e3 * fit.floor_offset), " mm)");
       }
@@ -252,7 +253,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
   internal::ParallelFor(static_cast<int>(refine.size()), config_.threads, [&](int k) {
     internal::Candidate& c = candidates[refine[k]];
     IcpParams params;
-    params.max_iterations = 20;
+    params.max_iterations = 15;
     params.max_correspondence = std::max(0.01f, 2.5f * vote_voxel);
     params.final_correspondence = config_.fit_tolerance;
     c.icp = RefineIcp(icp_models.at(c.model), fine, c.icp.X_SP, params);
@@ -269,6 +270,20 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
     c.centroid_B = c.icp.X_SP * c.model->centroid_P;
   });
   std::vector<internal::Candidate> unique = internal::Deduplicate(std::move(candidates));
+  // The best few places (the pick candidates) are polished with every model point.
+  const int polish = std::min<int>(config_.polished, unique.size());
+  internal::ParallelFor(polish, config_.threads, [&](int j) {
+    internal::Candidate& c = unique[j];
+    if (c.verification.score < config_.min_coarse_score) return;
+    IcpParams params;
+    params.max_iterations = 8;
+    params.max_correspondence = 2.0f * config_.fit_tolerance;
+    params.final_correspondence = config_.fit_tolerance;
+    c.icp = RefineIcp(c.model->points, fine, c.icp.X_SP, params);
+    c.verification = internal::Verify(view, c.model->points, c.icp.X_SP, config_.fit_tolerance,
+                                      static_cast<float>(0.04 * c.model->diameter));
+    c.centroid_B = c.icp.X_SP * c.model->centroid_P;
+  });
   DetectRequest ranked_request;  // Rank reads only the limits and options.
   ranked_request.max_instances = r.max_instances;
   ranked_request.min_score = r.min_score;

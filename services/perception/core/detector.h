@@ -88,8 +88,8 @@ struct DetectResult {
   Cloud scene_cloud;                   ///< B, downsampled, with normals
   std::vector<uint32_t> scene_labels;  ///< per scene_cloud point, 0 = background
   Eigen::Isometry3d X_B_bin = Eigen::Isometry3d::Identity();
-  bool bin_refined = false;
-  std::string bin_fit;  ///< how the bin was refined, or why not
+  bool bin_refined = false;  ///< X_B_bin differs from the request's (bin_fit says in what)
+  std::string bin_fit;       ///< how the bin was refined, or why not
   double valid_depth_fraction = 0.0;
   StageSeconds timings;
   std::vector<std::string> rejected_counts;  ///< "COVERED 3", for metrics
@@ -109,9 +109,10 @@ struct DetectorConfig {
   float fit_tolerance = 0.003f;      ///< m, a model point explained by a measured depth
   int hypotheses_per_segment = 6;    ///< from the estimator, per segment and part type
   int reference_step = 10;           ///< PPF reference points: every k-th point of a segment
-  int max_refined = 12;              ///< places (after a coarse check) refined by ICP
+  int max_refined = 8;               ///< places (after a coarse check) refined by ICP
   double min_coarse_score = 0.35;    ///< coarse fit score a place needs to be refined
   int icp_points = 400;              ///< model points used by ICP (evenly subsampled)
+  int polished = 4;                  ///< best places refined again with every model point
   int min_segment_points = 40;       ///< voting-voxel points; smaller segments are skipped
   int max_segments = 40;             ///< largest segments searched
   int threads = 2;
