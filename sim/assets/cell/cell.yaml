@@ -26,7 +26,8 @@
 #   button: {solid, pose: X_W_button (press surface, z out)}
 #   light_curtain: {p_a, p_b: feet of the two columns in W, height}
 #   fiducials: [{id, family: tag36h11, size: black square edge m, pose: X_W_tag (tag centre,
-#               z out of the face, x right and y down in the tag image as AprilTag does)}]
+#               z out of the face, x to the right of the tag image read from the front, y up
+#               in it: the image's down is -y)}]
 # Poses are {xyz: [m], rpy: [rad]} with R = Rz(yaw)·Ry(pitch)·Rx(roll) (URDF). Unknown keys
 # and bad values are load errors naming the key path.
 #
