@@ -33,6 +33,18 @@ struct VoxelSum {
 
 }  // namespace
 
+Cloud EvenSubsample(const Cloud& c, int n) {
+  if (n <= 0 || static_cast<int>(c.size()) <= n) return c;
+  Cloud out;
+  const double step = static_cast<double>(c.size()) / n;
+  for (int i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i * step);
+    out.points.push_back(c.points[k]);
+    if (c.has_normals()) out.normals.push_back(c.normals[k]);
+  }
+  return out;
+}
+
 Cloud VoxelDownsample(const Cloud& cloud, float voxel) {
   Cloud out;
   if (cloud.empty() || !(voxel > 0.0f)) return out;

@@ -32,6 +32,10 @@ struct Cloud {
 /// Applies X_AB to points and normals (cloud given in B, returned in A).
 Cloud Transformed(const Cloud& cloud_B, const Eigen::Isometry3d& X_AB);
 
+/// Every k-th point (k fractional) so that about `n` remain, normals kept; all when there are
+/// `n` or fewer (or n <= 0).
+Cloud EvenSubsample(const Cloud& cloud, int n);
+
 /// One point per occupied voxel of edge `voxel` (> 0): the centroid; the normal is the mean of
 /// the voxel's normals, renormalized (dropped with the point when they cancel). Deterministic
 /// (output ordered by voxel key).

@@ -248,8 +248,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
     }
   }
   std::map<const PartModel*, Cloud> icp_models;
-  for (const auto& m : models)
-    icp_models[m.get()] = internal::EvenSubsample(m->points, config_.icp_points);
+  for (const auto& m : models) icp_models[m.get()] = EvenSubsample(m->points, config_.icp_points);
   internal::ParallelFor(static_cast<int>(refine.size()), config_.threads, [&](int k) {
     internal::Candidate& c = candidates[refine[k]];
     IcpParams params;
@@ -284,13 +283,7 @@ absl::StatusOr<DetectResult> Detector::Detect(const DetectRequest& r) const {
                                       static_cast<float>(0.04 * c.model->diameter));
     c.centroid_B = c.icp.X_SP * c.model->centroid_P;
   });
-  DetectRequest ranked_request;  // Rank reads only the limits and options.
-  ranked_request.max_instances = r.max_instances;
-  ranked_request.min_score = r.min_score;
-  ranked_request.include_rejected = r.include_rejected;
-  ranked_request.X_BC = r.X_BC;
-  result.instances =
-      internal::Rank(unique, ranked_request, config_, bin.has_value() ? &bin->X_B_bin : nullptr);
+  result.instances = internal::Rank(unique, r, config_, bin.has_value() ? &bin->X_B_bin : nullptr);
   result.timings.verify = Since(t);
 
   // 6. Outcome, counts, the labelled scene cloud.

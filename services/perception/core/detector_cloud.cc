@@ -7,18 +7,6 @@
 
 namespace cell::perception::internal {
 
-Cloud EvenSubsample(const Cloud& c, int n) {
-  if (n <= 0 || static_cast<int>(c.size()) <= n) return c;
-  Cloud out;
-  const double step = static_cast<double>(c.size()) / n;
-  for (int i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i * step);
-    out.points.push_back(c.points[k]);
-    if (c.has_normals()) out.normals.push_back(c.normals[k]);
-  }
-  return out;
-}
-
 double ValidDepthFraction(const OrganizedCloud& cloud, const Intrinsics& K,
                           const Eigen::Isometry3d& X_BC, const BinRegion* bin) {
   int u0 = 0, v0 = 0, u1 = cloud.width - 1, v1 = cloud.height - 1;
@@ -30,8 +18,9 @@ double ValidDepthFraction(const OrganizedCloud& cloud, const Intrinsics& K,
       const Eigen::Vector3d corner(((c & 1) ? 0.5 : -0.5) * bin->inner_size.x(),
                                    ((c & 2) ? 0.5 : -0.5) * bin->inner_size.y(),
                                    (c & 4) ? bin->inner_size.z() : 0.0);
-      double u, v;
-      if (!ProjectPixel(K, X_CB * (bin->X_B_bin * corner), &u, &v)) continue;
+      const std::optional<Eigen::Vector2d> uv = ProjectToPixel(K, X_CB * (bin->X_B_bin * corner));
+      if (!uv.has_value()) continue;
+      const double u = uv->x(), v = uv->y();
       any = true;
       umin = std::min(umin, u), umax = std::max(umax, u);
       vmin = std::min(vmin, v), vmax = std::max(vmax, v);

@@ -13,9 +13,6 @@
 
 namespace cell::perception::internal {
 
-/// Every k-th point so that about `n` remain (all when there are fewer).
-Cloud EvenSubsample(const Cloud& cloud, int n);
-
 /// INVALID_ARGUMENT naming the field for sizes, ranges and an all-hole depth image.
 absl::Status CheckRequest(const DetectRequest& request);
 

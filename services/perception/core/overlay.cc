@@ -117,19 +117,7 @@ std::array<uint8_t, 3> PartColour(int rank, bool rejected) {
 }
 
 std::optional<Eigen::Vector2d> ProjectPoint(const Intrinsics& K, const Eigen::Vector3d& p_C) {
-  if (!(p_C.z() > kMinZ) || !p_C.allFinite()) return std::nullopt;
-  double x = p_C.x() / p_C.z(), y = p_C.y() / p_C.z();
-  if (K.distortion.size() == 5) {
-    const double k1 = K.distortion[0], k2 = K.distortion[1], p1 = K.distortion[2],
-                 p2 = K.distortion[3], k3 = K.distortion[4];
-    const double r2 = x * x + y * y;
-    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-    const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-    x = xd;
-    y = yd;
-  }
-  return Eigen::Vector2d(K.fx * x + K.cx, K.fy * y + K.cy);
+  return ProjectToPixel(K, p_C, kMinZ);
 }
 
 std::vector<uint8_t> ProjectSilhouette(const model::TriangleMesh& mesh_P, const Intrinsics& K,

@@ -7,19 +7,6 @@
 namespace cell::perception {
 namespace {
 
-// Every k-th point so that about `n` remain (all when there are fewer).
-Cloud Subsample(const Cloud& c, int n) {
-  if (n <= 0 || static_cast<int>(c.size()) <= n) return c;
-  Cloud out;
-  const double step = static_cast<double>(c.size()) / n;
-  for (int i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i * step);
-    out.points.push_back(c.points[k]);
-    if (c.has_normals()) out.normals.push_back(c.normals[k]);
-  }
-  return out;
-}
-
 // Fraction of the camera-facing model points with a scene point within `reach`.
 double Screen(const Cloud& model_P, const PreparedScene& scene, const Eigen::Isometry3d& X_SP,
               float reach) {
@@ -50,7 +37,7 @@ std::optional<Recognition> Recognize(const PoseEstimator& estimator, const Cloud
   const std::vector<PoseHypothesis> hypotheses = estimator.Estimate(scene, request);
   if (hypotheses.empty()) return std::nullopt;
 
-  const Cloud screen_model = Subsample(model_P, params.screened_points);
+  const Cloud screen_model = EvenSubsample(model_P, params.screened_points);
   const float reach = 1.5f * scene.voxel;
   std::vector<double> screen(hypotheses.size());
   for (size_t i = 0; i < hypotheses.size(); ++i) {
@@ -60,7 +47,7 @@ std::optional<Recognition> Recognize(const PoseEstimator& estimator, const Cloud
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return screen[a] > screen[b]; });
 
-  const Cloud icp_model = Subsample(model_P, params.icp_points);
+  const Cloud icp_model = EvenSubsample(model_P, params.icp_points);
   IcpParams icp;
   icp.max_correspondence = 2.5f * scene.voxel;
   icp.final_correspondence = std::max(0.003f, scene.voxel);

@@ -281,4 +281,19 @@ absl::StatusOr<OrganizedCloud> DepthToCloud(const RgbdImage& image, const Intrin
   return out;
 }
 
+std::optional<Eigen::Vector2d> ProjectToPixel(const Intrinsics& K, const Eigen::Vector3d& p_C,
+                                              double min_z) {
+  if (!(p_C.z() > min_z) || !p_C.allFinite()) return std::nullopt;
+  double x = p_C.x() / p_C.z(), y = p_C.y() / p_C.z();
+  if (K.distortion.size() == 5) {
+    const internal::Coefficients c{K.distortion[0], K.distortion[1], K.distortion[2],
+                                   K.distortion[3], K.distortion[4]};
+    double xd, yd, j[4];
+    internal::Distort(c, x, y, &xd, &yd, j);
+    x = xd;
+    y = yd;
+  }
+  return Eigen::Vector2d(K.fx * x + K.cx, K.fy * y + K.cy);
+}
+
 }  // namespace cell::perception

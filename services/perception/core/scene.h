@@ -9,6 +9,7 @@
 // Thread safety: pure functions.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,12 @@ struct Intrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< px
   std::vector<double> distortion;         ///< empty or 5 coefficients
 };
+
+/// Pixel coordinates (u = column, v = row) of a point in the camera's optical frame, with the
+/// intrinsics' Brown-Conrady distortion applied; nullopt for a point not finite or nearer than
+/// `min_z` (m) in front of the camera.
+std::optional<Eigen::Vector2d> ProjectToPixel(const Intrinsics& K, const Eigen::Vector3d& p_C,
+                                              double min_z = 1e-6);
 
 /// A registered RGB-D image: depth in metres along the optical z (NaN or 0 = hole).
 struct RgbdImage {

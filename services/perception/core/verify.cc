@@ -3,26 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace cell::perception::internal {
-
-bool ProjectPixel(const Intrinsics& K, const Eigen::Vector3d& p_C, double* u, double* v) {
-  if (!(p_C.z() > 1e-6)) return false;
-  double x = p_C.x() / p_C.z(), y = p_C.y() / p_C.z();
-  if (K.distortion.size() == 5) {
-    const double k1 = K.distortion[0], k2 = K.distortion[1], p1 = K.distortion[2],
-                 p2 = K.distortion[3], k3 = K.distortion[4];
-    const double r2 = x * x + y * y;
-    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
-    const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
-    x = xd;
-    y = yd;
-  }
-  *u = K.fx * x + K.cx;
-  *v = K.fy * y + K.cy;
-  return true;
-}
 
 DepthView MakeDepthView(const RgbdImage& image, const Intrinsics& K, const Eigen::Isometry3d& X_BC,
                         float depth_min, float depth_max) {
@@ -58,9 +41,10 @@ Verification Verify(const DepthView& view, const Cloud& model_P, const Eigen::Is
     const Eigen::Vector3d p = R * model_P.points[i].cast<double>() + t;
     const Eigen::Vector3d n = R * model_P.normals[i].cast<double>();
     if (n.dot(p) >= 0.0) continue;  // faces away from the camera (camera at the origin of C)
-    double u, v;
-    if (!ProjectPixel(*view.intrinsics, p, &u, &v)) continue;
-    const int cu = static_cast<int>(std::lround(u)), cv = static_cast<int>(std::lround(v));
+    const std::optional<Eigen::Vector2d> uv = ProjectToPixel(*view.intrinsics, p);
+    if (!uv.has_value()) continue;
+    const int cu = static_cast<int>(std::lround(uv->x())),
+              cv = static_cast<int>(std::lround(uv->y()));
     if (cu < 0 || cv < 0 || cu >= view.width || cv >= view.height) continue;
     points.push_back({cu, cv, static_cast<float>(p.z())});
     u0 = std::min(u0, cu), u1 = std::max(u1, cu), v0 = std::min(v0, cv), v1 = std::max(v1, cv);

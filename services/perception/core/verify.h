@@ -19,10 +19,6 @@
 
 namespace cell::perception::internal {
 
-/// Pinhole projection with Brown-Conrady distortion (OpenCV order k1, k2, p1, p2, k3) of a
-/// point in C; returns false behind the camera.
-bool ProjectPixel(const Intrinsics& K, const Eigen::Vector3d& p_C, double* u, double* v);
-
 /// The frame as verification sees it: measured depth along the optical axis (NaN = hole).
 struct DepthView {
   const Intrinsics* intrinsics = nullptr;
