@@ -34,6 +34,7 @@ double MsSince(Clock::time_point t0) {
 
 constexpr float kPclLeaf = 0.02f;
 constexpr float kPclNormalRadius = 0.05f;
+constexpr float kPclFineIcp = 0.005f;
 
 using PointCloudN = pcl::PointCloud<pcl::PointNormal>;
 using PointCloudXyz = pcl::PointCloud<pcl::PointXYZ>;
@@ -68,12 +69,15 @@ PointCloudXyz::Ptr RemovePlanes(PointCloudXyz::Ptr cloud) {
   return cloud;
 }
 
-// The example's subsampleAndCalculateNormals (points with undefined normals dropped).
-PointCloudN::Ptr SubsampleAndNormals(const std::vector<Eigen::Vector3f>& points,
-                                     const Eigen::Vector3f& viewpoint, bool remove_planes) {
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+PointCloudXyz::Ptr ToPcl(const std::vector<Eigen::Vector3f>& points) {
+  auto cloud = std::make_shared<PointCloudXyz>();
+  cloud->reserve(points.size());
   for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  if (remove_planes) cloud = RemovePlanes(cloud);
+  return cloud;
+}
+
+// The example's subsampleAndCalculateNormals (points with undefined normals dropped).
+PointCloudN::Ptr SubsampleAndNormals(PointCloudXyz::Ptr cloud, const Eigen::Vector3f& viewpoint) {
   auto sub = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   pcl::VoxelGrid<pcl::PointXYZ> grid;
   grid.setInputCloud(cloud);
@@ -106,7 +110,8 @@ class PclPpf final : public Baseline {
   std::string Train(const std::vector<Eigen::Vector3f>& model_M,
                     const Eigen::Vector3f& viewpoint_M) override {
     try {
-      model_ = SubsampleAndNormals(model_M, viewpoint_M, false);
+      model_full_ = ToPcl(model_M);
+      model_ = SubsampleAndNormals(model_full_, viewpoint_M);
       auto features = std::make_shared<pcl::PointCloud<pcl::PPFSignature>>();
       pcl::PPFEstimation<pcl::PointNormal, pcl::PointNormal, pcl::PPFSignature> ppf;
       ppf.setInputCloud(model_);
@@ -126,7 +131,8 @@ class PclPpf final : public Baseline {
     BaselineResult r;
     const auto t0 = Clock::now();
     try {
-      PointCloudN::Ptr scene = SubsampleAndNormals(scene_S, viewpoint_S, true);
+      const PointCloudXyz::Ptr scene_full = RemovePlanes(ToPcl(scene_S));
+      PointCloudN::Ptr scene = SubsampleAndNormals(scene_full, viewpoint_S);
       pcl::PPFRegistration<pcl::PointNormal, pcl::PointNormal> reg;
       reg.setSceneReferencePointSamplingRate(10);
       reg.setPositionClusteringThreshold(0.2f);
@@ -137,14 +143,20 @@ class PclPpf final : public Baseline {
       PointCloudN aligned;
       reg.align(aligned);
       const Eigen::Matrix4f guess = reg.getFinalTransformation();
-      pcl::IterativeClosestPoint<pcl::PointNormal, pcl::PointNormal> icp;
-      icp.setInputSource(model_);
-      icp.setInputTarget(scene);
+      // PPF's answer is only as fine as the 2 cm grid it votes on; ICP refines it on the
+      // full-resolution model and (plane-free) scene, as PCL's ICP tutorial aligns raw clouds.
+      pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+      icp.setInputSource(model_full_);
+      icp.setInputTarget(scene_full);
       icp.setMaxCorrespondenceDistance(kPclLeaf);
       icp.setMaximumIterations(50);
       icp.setTransformationEpsilon(1e-8);
-      icp.align(aligned, guess);
-      const Eigen::Matrix4f X = icp.hasConverged() ? icp.getFinalTransformation() : guess;
+      PointCloudXyz refined;
+      icp.align(refined, guess);
+      const Eigen::Matrix4f coarse = icp.hasConverged() ? icp.getFinalTransformation() : guess;
+      icp.setMaxCorrespondenceDistance(kPclFineIcp);
+      icp.align(refined, coarse);
+      const Eigen::Matrix4f X = icp.hasConverged() ? icp.getFinalTransformation() : coarse;
       r.X_SM.matrix() = X.cast<double>();
       r.found = r.X_SM.matrix().allFinite();
     } catch (const std::exception& e) {
@@ -155,6 +167,7 @@ class PclPpf final : public Baseline {
   }
 
  private:
+  PointCloudXyz::Ptr model_full_;
   PointCloudN::Ptr model_;
   pcl::PPFHashMapSearch::Ptr hash_;
 };
