@@ -241,11 +241,44 @@ absl::StatusOr<TriangleMesh> Tessellate(const Shape& shape, int segments) {
   return absl::InvalidArgumentError("unknown shape type");
 }
 
+namespace {
+
+bool IsPlyWhitespace(unsigned char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r';
+}
+
+// Assimp 5.2's PLY reader skips whitespace after end_header even in binary files, so binary
+// data whose first byte happens to be one (a first x of -0.08f starts with 0x0A) is read
+// shifted and aborts inside assimp. Such a file is refused with a message instead.
+absl::Status CheckBinaryPlyStart(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  if (head.rfind("ply", 0) != 0 || head.find("format binary") == std::string::npos) {
+    return absl::OkStatus();
+  }
+  const size_t end = head.find("end_header");
+  if (end == std::string::npos) return absl::OkStatus();
+  const size_t newline = head.find('\n', end);
+  if (newline == std::string::npos || newline + 1 >= head.size()) return absl::OkStatus();
+  if (IsPlyWhitespace(static_cast<unsigned char>(head[newline + 1]))) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh file '", path,
+        "': binary PLY whose data starts with a whitespace byte, which the PLY reader (assimp "
+        "5.2) misreads; re-export it as ASCII PLY or STL, or reorder its vertices"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     return absl::NotFoundError(absl::StrCat("mesh file '", path, "' not found"));
   }
+  if (absl::Status s = CheckBinaryPlyStart(path); !s.ok()) return s;
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
@@ -291,24 +324,49 @@ absl::Status WriteStl(const TriangleMesh& mesh, const std::string& path) {
 
 absl::Status WritePly(const TriangleMesh& mesh, const std::string& path) {
   if (absl::Status s = ValidateIndices(mesh, path); !s.ok()) return s;
-  TriangleMesh with_normals;
-  const TriangleMesh* m = &mesh;
-  if (mesh.normals.empty()) {
-    with_normals = mesh;
-    ComputeVertexNormals(with_normals);
-    m = &with_normals;
+  TriangleMesh with_normals = mesh;
+  if (with_normals.normals.empty()) ComputeVertexNormals(with_normals);
+  const TriangleMesh* m = &with_normals;
+  // Binary data must not start with a whitespace byte (see CheckBinaryPlyStart): a safe vertex
+  // is swapped to the front, and when there is none (a box of ±0.08 m: both start with 0x0A)
+  // the file is written as ASCII PLY, with floats that read back exactly.
+  size_t safe = m->vertices.size();
+  for (size_t i = 0; i < m->vertices.size() && safe == m->vertices.size(); ++i) {
+    std::string x;
+    PutF32(x, m->vertices[i].x());
+    if (!IsPlyWhitespace(static_cast<unsigned char>(x[0]))) safe = i;
+  }
+  const bool ascii = safe == m->vertices.size() && !m->vertices.empty();
+  if (!ascii && safe != 0 && safe < m->vertices.size()) {
+    std::swap(with_normals.vertices[0], with_normals.vertices[safe]);
+    std::swap(with_normals.normals[0], with_normals.normals[safe]);
+    const int a = 0, b = static_cast<int>(safe);
+    for (Eigen::Vector3i& t : with_normals.triangles) {
+      for (int k = 0; k < 3; ++k) t[k] = t[k] == a ? b : (t[k] == b ? a : t[k]);
+    }
   }
   std::string bytes = absl::StrFormat(
-      "ply\nformat binary_little_endian 1.0\ncomment written by cell::model::WritePly, metres\n"
+      "ply\nformat %s 1.0\ncomment written by cell::model::WritePly, metres\n"
       "element vertex %d\nproperty float x\nproperty float y\nproperty float z\n"
       "property float nx\nproperty float ny\nproperty float nz\n"
       "element face %d\nproperty list uchar int vertex_indices\nend_header\n",
-      m->vertices.size(), m->triangles.size());
+      ascii ? "ascii" : "binary_little_endian", m->vertices.size(), m->triangles.size());
   for (size_t i = 0; i < m->vertices.size(); ++i) {
+    if (ascii) {
+      const Eigen::Vector3f& v = m->vertices[i];
+      const Eigen::Vector3f& n = m->normals[i];
+      absl::StrAppendFormat(&bytes, "%.9g %.9g %.9g %.9g %.9g %.9g\n", v.x(), v.y(), v.z(), n.x(),
+                            n.y(), n.z());
+      continue;
+    }
     for (int k = 0; k < 3; ++k) PutF32(bytes, m->vertices[i][k]);
     for (int k = 0; k < 3; ++k) PutF32(bytes, m->normals[i][k]);
   }
   for (const Eigen::Vector3i& t : m->triangles) {
+    if (ascii) {
+      absl::StrAppendFormat(&bytes, "3 %d %d %d\n", t[0], t[1], t[2]);
+      continue;
+    }
     bytes.push_back(3);
     for (int k = 0; k < 3; ++k) PutI32(bytes, t[k]);
   }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -121,6 +122,43 @@ TEST(MeshIoTest, StlRoundTripKeepsGeometry) {
   EXPECT_LT((a.min - b.min).norm() + (a.max - b.max).norm(), 1e-7);
   EXPECT_TRUE(CheckTopology(WeldVertices(*back)).oriented);
   std::filesystem::remove(path);
+}
+
+// Assimp's PLY reader skips whitespace bytes after end_header even in binary files: a box whose
+// first x is -0.08f (bytes 0A D7 A3 BD) used to abort inside assimp. WritePly puts a safe vertex
+// first; LoadMesh refuses such a file written elsewhere instead of crashing.
+TEST(MeshIoTest, BinaryPlyStartingWithAWhitespaceByte) {
+  Shape box;
+  box.type = ShapeType::kBox;
+  box.size = {0.16, 0.05, 0.04};
+  absl::StatusOr<TriangleMesh> m = Tessellate(box);
+  ASSERT_TRUE(m.ok());
+  const std::string path = TempPath("box.ply");
+  ASSERT_TRUE(WritePly(*m, path).ok());
+  absl::StatusOr<TriangleMesh> back = LoadMesh(path);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->triangles.size(), m->triangles.size());
+  const BoundingBox a = ComputeBoundingBox(*m), b = ComputeBoundingBox(*back);
+  EXPECT_LT((a.min - b.min).norm() + (a.max - b.max).norm(), 1e-7);
+
+  // A binary file whose first vertex x is -0.08f, as another tool could write it.
+  absl::StatusOr<TriangleMesh> sphere = Tessellate(Sphere(0.05), 12);
+  ASSERT_TRUE(sphere.ok());
+  ASSERT_TRUE(WritePly(*sphere, path).ok());
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t data = bytes.find("end_header\n") + 11;
+  const float x = -0.08f;
+  std::memcpy(&bytes[data], &x, 4);
+  ASSERT_NE(bytes.find("format binary"), std::string::npos);
+  ASSERT_EQ(bytes[data], '\n');
+  const std::string bad = TempPath("box_ws.ply");
+  std::ofstream(bad, std::ios::binary) << bytes;
+  absl::StatusOr<TriangleMesh> refused = LoadMesh(bad);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << refused.status();
+  EXPECT_NE(refused.status().message().find("whitespace"), std::string::npos);
+  std::filesystem::remove(path);
+  std::filesystem::remove(bad);
 }
 
 TEST(MeshIoTest, PlyRoundTripKeepsVerticesNormalsAndTriangles) {
