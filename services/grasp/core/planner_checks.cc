@@ -1,0 +1,151 @@
+// Candidate generation and the geometric checks of the GraspPlanner, cheapest first: pose
+// certainty, approach direction, slip torque, the open gripper at the grasp, the approach, the
+// closing sweep; then the clearance and the score without reachability (planner_internal.h).
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "services/grasp/core/planner_internal.h"
+#include "services/grasp/core/slip.h"
+
+namespace cell::grasp::internal {
+namespace {
+
+Contact ToBase(const Contact& c, const Eigen::Isometry3d& X_B_P) {
+  return {X_B_P * c.p, X_B_P.linear() * c.n};
+}
+
+/// Fills the poses and hand-held figures of a candidate whose grasp pose is known.
+void Complete(const GraspPlannerConfig& cfg, const RequestParams& params, const Gripper& g,
+              Candidate& c) {
+  c.X_B_T_pregrasp = c.X_B_T_grasp * Eigen::Translation3d(0.0, 0.0, -params.approach_distance);
+  c.X_B_T_lift = Eigen::Translation3d(0.0, 0.0, params.lift_height) * c.X_B_T_grasp;
+  c.open_width = std::min(g.width_max, c.grasp_width + cfg.open_margin);
+  c.grip_force = std::min(g.force_max, cfg.grip_force);
+}
+
+/// The checks every candidate goes through; false (and rejected) at the first failure.
+bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
+               const GraspWorld& world, Candidate& c, Work& work) {
+  const GraspPlannerConfig& cfg = model.config;
+  const Eigen::Vector3d approach = c.X_B_T_grasp.linear().col(2);
+  const double tilt = std::acos(std::clamp(-approach.z(), -1.0, 1.0));
+  if (tilt > cfg.max_approach_tilt) {
+    work.Reject(std::move(c), Rejection::kCollisionApproach,
+                absl::StrFormat("approach %.2f rad from straight down (limit %.2f): it would come "
+                                "through the part's support",
+                                tilt, cfg.max_approach_tilt));
+    return false;
+  }
+  const auto part = model.parts.find(target.part_type);
+  if (part != model.parts.end()) {
+    const model::PartType& type = *part->second.type;
+    SlipInput s;
+    s.mass = type.mass;
+    s.p_B_com = target.X_B_P * type.p_P_com;
+    s.p_B_contact_mid = 0.5 * (c.contact.left.p + c.contact.right.p);
+    s.closing_axis_B = c.X_B_T_grasp.linear().col(1);
+    s.grip_force = c.grip_force;
+    s.friction = in.gripper.friction_coefficient > 0 ? in.gripper.friction_coefficient
+                                                     : part->second.friction;
+    s.patch_radius = c.contact.patch_radius;
+    const SlipResult slip = CheckSlip(s);
+    if (slip.rejection != Rejection::kNone) {
+      work.Reject(std::move(c), slip.rejection, slip.detail);
+      return false;
+    }
+    c.terms.slip_margin = slip.margin;
+  }
+  const CollisionResult at_grasp =
+      world.CheckGripper(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id);
+  if (at_grasp.rejection != Rejection::kNone) {
+    work.Reject(std::move(c), at_grasp.rejection, at_grasp.detail);
+    return false;
+  }
+  const CollisionResult approach_path =
+      world.CheckApproach(in.gripper, c.X_B_T_pregrasp, c.X_B_T_grasp, c.open_width, c.instance_id);
+  if (approach_path.rejection != Rejection::kNone) {
+    work.Reject(std::move(c), approach_path.rejection, approach_path.detail);
+    return false;
+  }
+  const CollisionResult closing =
+      world.CheckClosing(in.gripper, c.X_B_T_grasp, c.open_width, c.grasp_width, c.instance_id);
+  if (closing.rejection != Rejection::kNone) {
+    work.Reject(std::move(c), closing.rejection, closing.detail);
+    return false;
+  }
+  const double clearance = world.Clearance(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id);
+  c.terms.clearance = std::clamp(clearance / cfg.world.clearance_full, 0.0, 1.0);
+  c.terms.antipodality = c.contact.antipodality;
+  c.terms.friction_margin = c.contact.friction_margin;
+  c.terms.pickability = std::clamp(target.pickability, 0.0, 1.0);
+  c.score = TotalScore(c.terms, cfg.weights);
+  return true;
+}
+
+}  // namespace
+
+void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams& params,
+                 const PartIn& target, const GraspWorld& world, Work& work) {
+  const GraspPlannerConfig& cfg = model.config;
+  const PreparedPart& part = model.parts.at(target.part_type);
+  const bool uncertain = target.position_stddev > cfg.max_position_stddev ||
+                         target.rotation_stddev > cfg.max_rotation_stddev;
+  // Backed-off variants ("name@6mm") are tried only while the annotation has no passing
+  // variant yet: they are the same grasp, and one of them is enough.
+  std::set<std::string> passed;
+  for (const ModelGrasp& g : GraspsFor(model, part, in.gripper)) {
+    if (in.stop && in.stop()) return;
+    const std::string base = g.name.substr(0, g.name.find('@'));
+    if (passed.count(base) > 0) continue;
+    Candidate c;
+    c.instance_id = target.instance_id;
+    c.part_type = target.part_type;
+    c.cloud_label = target.cloud_label;
+    c.source = g.source;
+    c.name = g.name;
+    c.X_B_T_grasp = target.X_B_P * g.X_P_T;
+    c.X_T_P = g.X_P_T.inverse();
+    c.grasp_width = g.contact.width;
+    c.contact = g.contact;
+    c.contact.left = ToBase(g.contact.left, target.X_B_P);
+    c.contact.right = ToBase(g.contact.right, target.X_B_P);
+    Complete(cfg, params, in.gripper, c);
+    ++work.generated;
+    if (uncertain) {
+      work.Reject(std::move(c), Rejection::kPoseUncertain,
+                  absl::StrFormat("pose uncertain: position sd %.1f mm (limit %.1f), rotation sd "
+                                  "%.3f rad (limit %.3f)",
+                                  target.position_stddev * 1e3, cfg.max_position_stddev * 1e3,
+                                  target.rotation_stddev, cfg.max_rotation_stddev));
+      continue;
+    }
+    if (Geometric(model, in, target, world, c, work)) {
+      passed.insert(base);
+      work.passed.push_back(std::move(c));
+    }
+  }
+}
+
+void CheckModelFree(const Model& model, const PlanGraspsIn& in, const RequestParams& params,
+                    const PartIn& target, const GraspWorld& world, Work& work) {
+  if (target.cloud_label == 0) return;
+  std::vector<Candidate> sampled =
+      SampleSceneGrasps(in.cloud, target.cloud_label, in.gripper, model.config.scene_sampling);
+  for (Candidate& c : sampled) {
+    if (in.stop && in.stop()) return;
+    c.instance_id = target.instance_id;
+    c.part_type = target.part_type;
+    c.cloud_label = target.cloud_label;
+    c.source = Source::kModelFree;
+    c.X_T_P = c.X_B_T_grasp.inverse() * target.X_B_P;
+    Complete(model.config, params, in.gripper, c);
+    ++work.generated;
+    if (Geometric(model, in, target, world, c, work)) work.passed.push_back(std::move(c));
+  }
+}
+
+}  // namespace cell::grasp::internal

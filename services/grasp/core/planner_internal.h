@@ -1,0 +1,74 @@
+#pragma once
+// Private pieces of the GraspPlanner (planner.h): the loaded model and the per-request steps.
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "services/grasp/core/planner.h"
+
+namespace cell::grasp::internal {
+
+/// One part type prepared for grasping: its mesh for contacts, and its model grasps per
+/// gripper name (annotations and their finger-swapped twins first, then sampled ones).
+struct PreparedPart {
+  const model::PartType* type = nullptr;
+  std::unique_ptr<MeshRaycaster> mesh;
+  double friction = 0.45;
+  std::map<std::string, std::vector<ModelGrasp>> grasps;  ///< by gripper name
+  /// Annotated grasps the contact analysis refused at load, with why (logged once).
+  std::vector<std::string> refused;
+};
+
+/// The request-independent state.
+struct Model {
+  GraspPlannerConfig config;
+  model::PartLibrary library;
+  std::map<std::string, PreparedPart> parts;  ///< by part type
+  std::unique_ptr<PlacementPlanner> placement;
+};
+
+/// Loads part meshes and analyses/samples the model grasps for every configured gripper.
+absl::Status PrepareParts(Model& model);
+
+/// The model grasps of `part` for `gripper`: the configured gripper's list when the names and
+/// geometry match, else analysed now for this request's gripper (not cached).
+std::vector<ModelGrasp> GraspsFor(const Model& model, const PreparedPart& part,
+                                  const Gripper& gripper);
+
+/// INVALID_ARGUMENT naming the field for a malformed request.
+absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in);
+
+/// The per-request working set: one candidate list and the complete rejection tally.
+struct Work {
+  std::vector<Candidate> passed;    ///< passed every geometric check, scored without reach
+  std::vector<Candidate> rejected;  ///< the first max_rejected_reported rejections
+  std::map<Rejection, uint32_t> counts;
+  uint32_t generated = 0;
+  uint32_t max_rejected = 20;
+  void Reject(Candidate c, Rejection why, std::string detail);
+};
+
+struct RequestParams {
+  double approach_distance = 0.0;
+  double lift_height = 0.0;
+  double min_score = 0.0;
+  uint32_t max_grasps = 0;
+};
+
+/// Generates and checks (everything but reachability) the candidates of one target part.
+void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams& params,
+                 const PartIn& target, const GraspWorld& world, Work& work);
+
+/// Model-free candidates on the target's labelled scene points through the same geometric
+/// checks (for a part whose pose is uncertain or whose model grasps all failed).
+void CheckModelFree(const Model& model, const PlanGraspsIn& in, const RequestParams& params,
+                    const PartIn& target, const GraspWorld& world, Work& work);
+
+/// Reachability of the best candidates in batches, best first, until max_grasps are reachable;
+/// fills terms.reachability, the total score and IK seeds; moves the returned grasps to `out`.
+absl::Status RankWithReachability(const Model& model, const PlanGraspsIn& in,
+                                  const RequestParams& params, Work& work,
+                                  std::vector<Candidate>& out);
+
+}  // namespace cell::grasp::internal
