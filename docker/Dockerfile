@@ -153,14 +153,16 @@ ENTRYPOINT ["cell-perception", "--config", "/usr/share/cell/config/perception.ya
 
 FROM runtime-base AS grasp
 COPY --from=build /src/build/bin/cell-grasp /usr/local/bin/cell-grasp
-COPY config/grasp.yaml /etc/cell/grasp.yaml
+# Its config names the part library, the cell and the robot relative to itself (../sim/assets),
+# so it sits beside them. The sampled-grasp cache goes to /tmp/cell-grasp-cache.
+COPY config/grasp.yaml /usr/share/cell/config/grasp.yaml
 RUN if ldd /usr/local/bin/cell-grasp /usr/local/bin/cellctl | grep 'not found'; then \
       echo 'runtime-base lacks the libraries above: add their Debian packages to RUNTIME_PACKAGES' >&2; exit 1; fi
 USER 10001:10001
 EXPOSE 50053 9103
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
   CMD ["cellctl", "health", "127.0.0.1:50053", "--timeout-ms", "3000"]
-ENTRYPOINT ["cell-grasp", "--config", "/etc/cell/grasp.yaml", "--grpc-address", "0.0.0.0:50053", "--metrics-address", "0.0.0.0:9103"]
+ENTRYPOINT ["cell-grasp", "--config", "/usr/share/cell/config/grasp.yaml", "--grpc-address", "0.0.0.0:50053", "--metrics-address", "0.0.0.0:9103"]
 
 FROM runtime-base AS supervisor
 COPY --from=build /src/build/bin/cell-supervisor /usr/local/bin/cell-supervisor

@@ -1,4 +1,5 @@
 # cell-grasp: collision-aware, reachable grasps and placements, ranked. core/ is pure C++;
 # grpc/ adapts it; main.cc wires.
 add_subdirectory(core)
-cell_cc_binary(NAME cell-grasp SRCS main.cc DEPS cell::common_grpc cell::grasp_proto)
+add_subdirectory(grpc)
+cell_cc_binary(NAME cell-grasp SRCS main.cc DEPS cell::grasp_grpc)

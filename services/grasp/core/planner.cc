@@ -303,6 +303,7 @@ absl::StatusOr<PlanGraspsOut> GraspPlanner::PlanGrasps(const PlanGraspsIn& in) c
   out.stage_seconds["reachability_and_ranking"] = seconds_since(t_reach);
 
   out.candidates_generated = work.generated;
+  out.candidates_by_source = work.by_source;
   out.rejection_counts = work.counts;
   out.rejected = std::move(work.rejected);
   out.ok = !out.grasps.empty();

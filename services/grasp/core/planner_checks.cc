@@ -115,6 +115,7 @@ void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams
     c.contact.right = ToBase(g.contact.right, target.X_B_P);
     Complete(cfg, params, in.gripper, c);
     ++work.generated;
+    ++work.by_source[c.source];
     if (uncertain) {
       work.Reject(std::move(c), Rejection::kPoseUncertain,
                   absl::StrFormat("pose uncertain: position sd %.1f mm (limit %.1f), rotation sd "
@@ -144,6 +145,7 @@ void CheckModelFree(const Model& model, const PlanGraspsIn& in, const RequestPar
     c.X_T_P = c.X_B_T_grasp.inverse() * target.X_B_P;
     Complete(model.config, params, in.gripper, c);
     ++work.generated;
+    ++work.by_source[c.source];
     if (Geometric(model, in, target, world, c, work)) work.passed.push_back(std::move(c));
   }
 }

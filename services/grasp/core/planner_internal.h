@@ -45,6 +45,7 @@ struct Work {
   std::vector<Candidate> rejected;  ///< the first max_rejected_reported rejections
   std::map<Rejection, uint32_t> counts;
   uint32_t generated = 0;
+  std::map<Source, uint32_t> by_source;
   uint32_t max_rejected = 20;
   void Reject(Candidate c, Rejection why, std::string detail);
 };

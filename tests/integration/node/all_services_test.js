@@ -85,7 +85,16 @@ const SERVICES = [
   {
     id: 'grasp', bin: 'cell-grasp',
     own: ['cell.grasp.v1.GraspPlanner'],
-    unimplemented: ['cell.grasp.v1.GraspPlanner/PlanGrasps'],
+    // Every GraspPlanner RPC is built (issue 6): PlanGrasps, PlanPlacement.
+    unimplemented: [],
+    // Real calls instead: requests without parts or without a part type are refused naming the
+    // field (no motion call, nothing planned).
+    calls: [
+      { rpc: 'cell.grasp.v1.GraspPlanner/PlanGrasps', request: {}, code: 'INVALID_ARGUMENT',
+        details: 'parts is empty' },
+      { rpc: 'cell.grasp.v1.GraspPlanner/PlanPlacement', request: {}, code: 'INVALID_ARGUMENT',
+        details: "part_type = '' is not in the part library" },
+    ],
     deps: { '--motion-address': 'motion' },
   },
   {
