@@ -87,6 +87,10 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
   carry_in.attached.push_back(part);
   SceneIn lift_in = carry_in;
   if (impl.cell) lift_in.allowed_collisions.emplace_back(part.id, impl.cell->bin.solid);
+  // The held part may brush the scene cloud on the straight lift out of the pile: its
+  // neighbours touch it and the cloud's voxels reach into it. The robot's links stay checked
+  // against the cloud, and the transfer checks the part too.
+  lift_in.allowed_collisions.emplace_back(part.id, "occupancy");
   CELL_ASSIGN_OR_RETURN(Problem descend, internal::WithScene(impl, problem, descend_in));
   CELL_ASSIGN_OR_RETURN(Problem lift, internal::WithScene(impl, problem, lift_in));
   CELL_ASSIGN_OR_RETURN(Problem carry, internal::WithScene(impl, problem, carry_in));

@@ -90,6 +90,15 @@ bool MakeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
       Fail(plan, Outcome::kTimeParameterizationFailed, name, std::string(timed.status().message()));
       return false;
     }
+    // A path that touches a joint limit can overshoot it by a fraction of a milliradian
+    // between the polyline's points (blends, the dense fit); the robot refuses any point
+    // outside its limits, so the samples are held at the limit (then validated as sent).
+    for (Eigen::VectorXd& q : timed->q) {
+      for (int k = 0; k < q.size(); ++k) {
+        const int j = problem.group[k];
+        q[k] = std::clamp(q[k], impl.kinematics->lower()[j], impl.kinematics->upper()[j]);
+      }
+    }
     const auto tv = Clock::now();
     PiecewiseTrajectory piecewise(*timed);
     TrajectoryCheck check = CheckTrajectoryCollisions(exact, piecewise, problem.validation_step);
