@@ -45,9 +45,11 @@ min_score: 0.2
 approach_distance: 0.08               # pre-grasp to grasp, m
 lift_height: 0.12                     # lift above the grasp, m
 open_margin: 0.012                    # opening beyond the grasp width for the approach, m
-grip_force: 80                        # N per jaw, capped by the gripper
+grip_force: 120                       # N per jaw, capped by the gripper (a 2.3 kg part held
+                                      # off its centre needs the torsional friction)
 close_speed: 0.05                     # m/s
-max_approach_tilt: 1.2                # rad from straight down
+max_approach_tilt: 0.8                # rad from straight down (steeper approaches into a pile
+                                      # slid off thin edges and into parts the camera hid)
 max_position_stddev: 0.004            # m: a worse pose gets model-free grasps only
 max_rotation_stddev: 0.05             # rad
 manipulability_full: 0.05             # m^3 at which the reachability term is 1
@@ -57,11 +59,11 @@ min_targets: 3                        # ... once this many target parts were tri
 
 # Candidates sampled offline on the CAD (per part type and gripper, cached).
 model_sampling:
-  surface_samples: 400
+  surface_samples: 1200
   approach_angles: 8
   depths: 2
   min_antipodality: 0.9
-  max_grasps: 64
+  max_grasps: 192
   seed: 1
 
 # Model-free candidates on the scene cloud (GPD-style fallback).

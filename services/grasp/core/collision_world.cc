@@ -165,7 +165,9 @@ absl::StatusOr<std::unique_ptr<GraspWorld>> GraspWorld::Create(const Bin& bin,
     if (!Finite(part.X_B_P)) {
       return absl::InvalidArgumentError(absl::StrCat("parts[", i, "].x_base_part: not finite"));
     }
-    if (part.cloud_label != 0) known_labels.insert(part.cloud_label);
+    // A pickable instance's points are its primitives; a rejected one's pose may be poor, so
+    // its points stay obstacles unless its primitives (or another part's) explain them.
+    if (part.cloud_label != 0 && part.pickable) known_labels.insert(part.cloud_label);
     World::PartGroup group;
     group.instance_id = part.instance_id;
     group.first = w.part_obstacles.size();

@@ -66,12 +66,12 @@ struct GraspPlannerConfig {
   double approach_distance = 0.08;  ///< m
   double lift_height = 0.12;        ///< m
   double open_margin = 0.012;       ///< m added to the grasp width for the approach
-  double grip_force = 80.0;         ///< N per jaw (capped by the gripper)
+  double grip_force = 120.0;        ///< N per jaw (capped by the gripper)
   double close_speed = 0.05;        ///< m/s
   double min_score = 0.2;
   uint32_t max_grasps = 10;
   /// Largest approach tilt from straight down for bin picks, rad.
-  double max_approach_tilt = 1.2;
+  double max_approach_tilt = 0.8;
   /// Model-based grasps need a pose better than this (perception's estimate), m and rad.
   double max_position_stddev = 0.004;
   double max_rotation_stddev = 0.05;

@@ -60,24 +60,25 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     c.terms.slip_margin = slip.margin;
   }
   const CollisionResult at_grasp =
-      world.CheckGripper(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id);
+      world.CheckGripper(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   if (at_grasp.rejection != Rejection::kNone) {
     work.Reject(std::move(c), at_grasp.rejection, at_grasp.detail);
     return false;
   }
-  const CollisionResult approach_path =
-      world.CheckApproach(in.gripper, c.X_B_T_pregrasp, c.X_B_T_grasp, c.open_width, c.instance_id);
+  const CollisionResult approach_path = world.CheckApproach(
+      in.gripper, c.X_B_T_pregrasp, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   if (approach_path.rejection != Rejection::kNone) {
     work.Reject(std::move(c), approach_path.rejection, approach_path.detail);
     return false;
   }
-  const CollisionResult closing =
-      world.CheckClosing(in.gripper, c.X_B_T_grasp, c.open_width, c.grasp_width, c.instance_id);
+  const CollisionResult closing = world.CheckClosing(in.gripper, c.X_B_T_grasp, c.open_width,
+                                                     c.grasp_width, c.instance_id, c.cloud_label);
   if (closing.rejection != Rejection::kNone) {
     work.Reject(std::move(c), closing.rejection, closing.detail);
     return false;
   }
-  const double clearance = world.Clearance(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id);
+  const double clearance =
+      world.Clearance(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   c.terms.clearance = std::clamp(clearance / cfg.world.clearance_full, 0.0, 1.0);
   c.terms.antipodality = c.contact.antipodality;
   c.terms.friction_margin = c.contact.friction_margin;

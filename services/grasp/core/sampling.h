@@ -18,13 +18,13 @@
 namespace cell::grasp {
 
 struct ModelSamplingOptions {
-  int surface_samples = 400;  ///< surface points tried as the first contact
-  int approach_angles = 8;    ///< approach directions around each closing axis
+  int surface_samples = 1200;  ///< surface points tried as the first contact
+  int approach_angles = 8;     ///< approach directions around each closing axis
   /// Pad depths along the approach: the contact midpoint from the pad centre (depth 0) to
   /// 0.3 pad_length towards the fingertip (depth n-1), evenly.
   int depths = 2;
   double min_antipodality = 0.9;  ///< cos of the largest normal-to-axis angle kept
-  int max_grasps = 64;            ///< best kept (by antipodality, then friction margin)
+  int max_grasps = 192;           ///< best kept (by antipodality, then friction margin)
   uint64_t seed = 1;
   ContactOptions contact;
 };

@@ -78,6 +78,7 @@ class CollisionTest : public ::testing::Test {
     p.cloud_label = label;
     p.part_type = "bracket";
     p.X_B_P = bin_.X_B_bin * X_bin_P;
+    p.pickable = true;
     return p;
   }
 
@@ -234,6 +235,14 @@ TEST_F(CollisionTest, ScenePointsUnderAFingerUnlessAnInstanceOrTheTargetLabelExp
   auto labelled = World(parts, cloud);
   EXPECT_EQ(labelled->scene_obstacle_points(), 0u);
   EXPECT_EQ(labelled->CheckGripper(*gripper_, X, 0.06, "").rejection, Rejection::kNone);
+
+  // A rejected instance's pose is not trusted: its points stay obstacles where its primitives
+  // (here far away) do not explain them.
+  std::vector<PartIn> rejected = parts;
+  rejected[0].pickable = false;
+  auto untrusted = World(rejected, cloud);
+  EXPECT_EQ(untrusted->scene_obstacle_points(), cloud.points.size());
+  EXPECT_EQ(untrusted->CheckGripper(*gripper_, X, 0.06, "").rejection, Rejection::kCollisionScene);
 
   cloud.labels.assign(cloud.points.size(), 9);  // a segment no instance explains
   auto unknown = World(parts, cloud);
