@@ -8,8 +8,7 @@
 namespace {
 
 // Suites of bench.md that later issues build; asking for one says so instead of measuring a stub.
-const std::map<std::string, std::string> kPlanned = {{"grasp", "grasp planning (issue 6)"},
-                                                     {"cycle", "the cell supervisor (issue 7)"},
+const std::map<std::string, std::string> kPlanned = {{"cycle", "the cell supervisor (issue 7)"},
                                                      {"calibration", "calibration (issue 8)"}};
 
 }  // namespace
@@ -46,6 +45,10 @@ int main(int argc, char** argv) {
       cell::bench::AddPoseSuite);
   add("perception", "DetectParts on simulated bins of parts, scored against the simulator's truth",
       cell::bench::AddPerceptionSuite);
+  add("grasp",
+      "grasp planning on simulated bins, each best grasp picked in the simulator and judged by its "
+      "truth",
+      cell::bench::AddGraspSuite);
   std::string planned;
   for (const auto& [name, what] : kPlanned) planned += "  " + name + ": " + what + "\n";
   app.footer("Suites still to come:\n" + planned);

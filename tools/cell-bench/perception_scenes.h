@@ -64,6 +64,7 @@ class SceneSource {
   absl::StatusOr<BenchScene> Make(int index);
 
   const sim::RobotSim& sim() const { return *sim_; }
+  sim::RobotSim& sim() { return *sim_; }  ///< for executing motions in the scene
   const model::TriangleMesh& mesh() const { return mesh_; }
 
  private:

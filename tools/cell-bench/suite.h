@@ -25,5 +25,6 @@ SuiteRun AddMbmSuite(CLI::App& suite);
 SuiteRun AddMotionSuite(CLI::App& suite);
 SuiteRun AddPoseSuite(CLI::App& suite);
 SuiteRun AddPerceptionSuite(CLI::App& suite);
+SuiteRun AddGraspSuite(CLI::App& suite);
 
 }  // namespace cell::bench

@@ -1,0 +1,553 @@
+// Suite `grasp` (bench.md): grasp planning on simulated bins, the best grasp of every scene
+// executed in the simulator and judged by its ground truth.
+//
+// Per scene (seed + scene index): perception_scenes.h makes a settled bin of --parts brackets,
+// walks the robot to the bin station (odometry off by the stop error) and captures at
+// "bin_view"; the real detector (as in suite `perception`: true camera, bin prior from the
+// odometry, refine_bin on) gives the parts, the labelled scene cloud and the refined bin; the
+// GraspPlanner plans with an in-process reachability over the motion core (grasp_reach.h:
+// ComputeIk with the scene cloud as occupancy). The base pose (and with it the bin and the
+// cell's solids) is, by default, where the station's localization puts it (--base localized:
+// the true pose, which LocateStation measures to < 1 mm, see suite `perception`); --base
+// odometry plans with what the robot believes after the walk (2-3 cm off), --base bin with the
+// odometry corrected by the refined bin. The best grasp is executed (grasp_exec.h: PlanPick,
+// every segment run in the simulator, transfer to --transfer-pose "bin_view", a 1 s hold)
+// and judged: the true part nearest the detected one must be in the gripper after the lift, the
+// transfer and the hold, and the robot must have touched nothing. --target-margin also gives
+// PlanPick's scene the points near the target's model (see ClaimTargetPoints).
+//
+// Keys: scenes, parts, grasp_success_rate, time_ms_p50/p95 (PlanGrasps wall time, after one
+// warm-up call), reachability_ms_p50/p95 (inside it), time_excl_reachability_ms_p50,
+// stage_ms_mean (the planner's stage_seconds), plan_pick_ms_p50/p95, detect_ms_p50,
+// candidates_generated_p50, grasps_returned_p50, rejections (summed by reason, most common
+// first), failure_kinds, failures [{scene, seed, reason}], per_scene.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "absl/strings/str_format.h"
+#include "services/common/core/status_macros.h"
+#include "services/common/model/part_library.h"
+#include "services/grasp/core/gripper.h"
+#include "services/grasp/core/planner.h"
+#include "services/motion/core/motion_planner.h"
+#include "services/perception/core/detector.h"
+#include "services/perception/core/part_model.h"
+#include "services/perception/core/segmenter.h"
+#include "tools/cell-bench/grasp_exec.h"
+#include "tools/cell-bench/grasp_reach.h"
+#include "tools/cell-bench/motion_problems.h"
+#include "tools/cell-bench/perception_scenes.h"
+#include "tools/cell-bench/suite.h"
+
+namespace cell::bench {
+namespace {
+
+using namespace grasp_bench;  // NOLINT: the suite's own helpers
+using perception_bench::BenchScene;
+using perception_bench::SceneSource;
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+struct GraspOptions {
+  int scenes = 50;
+  int parts = 20;
+  std::string root;
+  std::string cache_dir = "/tmp/cell-bench-perception-cache";
+  std::string grasp_cache_dir = "/tmp/cell-bench-grasp-cache";
+  std::string transfer_pose = "bin_view";
+  double pick_timeout_s = 20.0;
+  double hold_s = 1.0;
+  double wall_clearance = 0.005;
+  std::string base = "localized";
+  double target_margin = 0.0;
+  bool reach_sequential = false;
+  int rejected = 0;  ///< rejected candidates listed per scene
+};
+
+int Bad(const std::string& message) {
+  std::fprintf(stderr, "cell-bench grasp: %s\n", message.c_str());
+  return 2;
+}
+
+// The bracket's perception model, as suite `perception` loads it.
+absl::StatusOr<std::shared_ptr<const perception::PartModel>> LoadBracket(
+    perception::ModelLibrary& library, const model::PartType& bracket) {
+  perception::PartModelSpec spec;
+  spec.part_type = bracket.name;
+  spec.mesh_path = bracket.mesh_ply;
+  spec.estimator = perception::EstimatorKind::kPpf;
+  for (const model::GraspAnnotation& g : bracket.grasps) {
+    spec.grasp_approaches_P.push_back(g.X_P_tcp.linear().col(2).normalized());
+  }
+  auto loaded = library.Load(spec);
+  if (!loaded.ok()) return loaded.status();
+  return loaded->model;
+}
+
+perception::DetectRequest DetectRequestFor(const BenchScene& s) {
+  perception::DetectRequest r;
+  r.image = s.image;
+  r.intrinsics = s.intrinsics;
+  r.X_BC = s.X_BC;
+  r.depth_min = s.depth_min;
+  r.depth_max = s.depth_max;
+  r.part_types = {"bracket"};
+  r.bin = s.bin_prior;
+  r.refine_bin = true;
+  r.include_rejected = true;  // rejected instances are the targets' neighbours
+  return r;
+}
+
+// What PlanGrasps gets from DetectParts (the gRPC adapters' conversion, in process).
+struct Seen {
+  std::vector<grasp::PartIn> parts;
+  grasp::SceneCloud cloud;
+  grasp::Bin bin;
+};
+
+Seen Convert(const perception::DetectResult& d, const model::Bin& cell_bin, double clearance) {
+  Seen s;
+  for (size_t i = 0; i < d.instances.size(); ++i) {
+    const perception::Instance& in = d.instances[i];
+    grasp::PartIn p;
+    p.instance_id = absl::StrFormat("i%d", i + 1);
+    p.cloud_label = in.label;
+    p.part_type = in.part_type;
+    p.X_B_P = in.X_BP;
+    p.pickability = in.pickability;
+    p.pickable = in.rank > 0 && in.rejection == perception::Rejection::kNone;
+    p.position_stddev = in.position_stddev;
+    p.rotation_stddev = in.rotation_stddev;
+    s.parts.push_back(std::move(p));
+  }
+  s.cloud.points = d.scene_cloud.points;
+  s.cloud.labels = d.scene_labels;
+  s.bin.X_B_bin = d.X_B_bin;
+  s.bin.inner_size = cell_bin.inner_size;
+  s.bin.wall_thickness = cell_bin.wall_thickness;
+  s.bin.wall_clearance = clearance;
+  return s;
+}
+
+struct Row {
+  int index = 0;
+  uint64_t seed = 0;
+  int instances = 0, pickable = 0;
+  double detect_ms = 0.0;
+  double plan_ms = -1.0, reach_ms = 0.0;  ///< PlanGrasps; -1 when it did not run
+  int reach_calls = 0;
+  int claimed = 0;  ///< cloud points given to the target (--target-margin)
+  size_t cloud_points = 0;
+  grasp::Candidate grasp;  ///< the best one, when there is one
+  uint32_t generated = 0, returned = 0;
+  std::map<std::string, double> stages;
+  std::map<grasp::Rejection, uint32_t> rejections;
+  std::vector<grasp::Candidate> rejected;  ///< the first --rejected of them
+  std::string grasp_name;
+  double grasp_score = 0.0;
+  ExecResult exec;
+  bool executed = false;
+  Failure failure = Failure::kNone;
+  std::string reason;
+};
+
+// The robot's joint state now (full, as GetJointState reports it).
+motion::JointStateIn StartState(const sim::RobotSim& sim) {
+  const sim::RobotSnapshot now = sim.Snapshot();
+  motion::JointStateIn s;
+  s.name = now.joint_names;
+  s.position.assign(now.q.data(), now.q.data() + now.q.size());
+  return s;
+}
+
+class GraspBench {
+ public:
+  static absl::StatusOr<std::unique_ptr<GraspBench>> Create(const GraspOptions& o, uint64_t seed);
+  absl::StatusOr<Row> RunScene(int index);
+
+ private:
+  GraspBench() = default;
+  // PlanGrasps (timed) and its best grasp; false when there is none (row says why).
+  absl::StatusOr<bool> Plan(const Seen& seen, MotionReachability& reach, bool warm_up, Row& row,
+                            grasp::Candidate* best, Eigen::Vector3d* p_B);
+
+  GraspOptions o_;
+  std::unique_ptr<SceneSource> source_;
+  std::unique_ptr<perception::ModelLibrary> library_;
+  std::shared_ptr<const perception::PartModel> model_;
+  std::unique_ptr<perception::Segmenter> segmenter_;
+  std::unique_ptr<perception::Detector> detector_;
+  std::unique_ptr<motion::MotionPlanner> motion_;
+  std::unique_ptr<grasp::GraspPlanner> planner_;
+  grasp::Gripper gripper_;
+  const model::PartType* bracket_ = nullptr;
+};
+
+absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOptions& o,
+                                                               uint64_t seed) {
+  std::unique_ptr<GraspBench> b(new GraspBench());
+  b->o_ = o;
+  CELL_ASSIGN_OR_RETURN(b->source_, SceneSource::Create(o.root, o.parts, seed));
+  const sim::RobotSim& sim = b->source_->sim();
+  b->bracket_ = sim.parts().Find("bracket");
+  if (b->bracket_ == nullptr) return absl::NotFoundError("no part 'bracket' in sim/assets/parts");
+  perception::ModelLibraryOptions lo;
+  lo.cache_dir = o.cache_dir;
+  b->library_ = std::make_unique<perception::ModelLibrary>(lo);
+  CELL_ASSIGN_OR_RETURN(b->model_, LoadBracket(*b->library_, *b->bracket_));
+  b->segmenter_ = perception::MakeGeometricSegmenter();
+  b->detector_ = std::make_unique<perception::Detector>(*b->library_, *b->segmenter_,
+                                                        perception::DetectorConfig());
+  motion::MotionPlannerConfig mc;
+  mc.urdf_path = o.root + "/sim/assets/robot/humanoid.urdf";
+  mc.limits_path = o.root + "/sim/assets/robot/limits.yaml";
+  mc.cell_path = o.root + "/sim/assets/cell/cell.yaml";
+  mc.parts_path = o.root + "/sim/assets/parts";
+  mc.seed = seed == 0 ? 1 : seed;
+  mc.path_restarts = 3;  // as config/motion.yaml
+  CELL_ASSIGN_OR_RETURN(b->motion_, motion::MotionPlanner::Create(mc));
+  CELL_ASSIGN_OR_RETURN(b->gripper_, grasp::GripperFromRobot(sim.robot()));
+  grasp::GraspPlannerConfig gc;
+  gc.parts_dir = o.root + "/sim/assets/parts";
+  gc.model_cache_dir = o.grasp_cache_dir;
+  gc.grippers[b->gripper_.name] = b->gripper_;
+  CELL_ASSIGN_OR_RETURN(b->planner_, grasp::GraspPlanner::Create(gc, sim.cell()));
+  return b;
+}
+
+absl::StatusOr<bool> GraspBench::Plan(const Seen& seen, MotionReachability& reach, bool warm_up,
+                                      Row& row, grasp::Candidate* best, Eigen::Vector3d* p_B) {
+  grasp::PlanGraspsIn in;
+  in.parts = seen.parts;
+  in.cloud = seen.cloud;
+  in.gripper = gripper_;
+  in.bin = seen.bin;
+  in.reachability = &reach;
+  in.max_rejected_reported = static_cast<uint32_t>(std::max(0, o_.rejected));
+  if (warm_up) (void)planner_->PlanGrasps(in);  // first-touch allocations, caches
+  reach.ResetStats();
+  const auto t0 = Clock::now();
+  absl::StatusOr<grasp::PlanGraspsOut> out = planner_->PlanGrasps(in);
+  row.plan_ms = MsSince(t0);
+  if (!out.ok()) return out.status();
+  row.reach_ms = reach.stats().seconds * 1e3;
+  row.reach_calls = reach.stats().ik_calls;
+  row.generated = out->candidates_generated;
+  row.returned = static_cast<uint32_t>(out->grasps.size());
+  row.stages = out->stage_seconds;
+  for (const auto& [why, n] : out->rejection_counts) row.rejections[why] += n;
+  row.rejected = out->rejected;
+  if (!out->ok || out->grasps.empty()) {
+    row.failure = Failure::kNoGrasp;
+    row.reason = "no grasp: " + out->message;
+    return false;
+  }
+  *best = out->grasps.front();
+  row.grasp_name = best->name;
+  row.grasp_score = best->score;
+  *p_B = best->X_B_T_grasp.translation();
+  for (const grasp::PartIn& p : seen.parts) {
+    if (p.instance_id == best->instance_id) *p_B = p.X_B_P.translation();
+  }
+  return true;
+}
+
+absl::StatusOr<Row> GraspBench::RunScene(int index) {
+  Row row;
+  row.index = index;
+  CELL_ASSIGN_OR_RETURN(BenchScene scene, source_->Make(index));
+  row.seed = scene.seed;
+  const perception::DetectRequest request = DetectRequestFor(scene);
+  auto t0 = Clock::now();
+  CELL_ASSIGN_OR_RETURN(perception::DetectResult detected, detector_->Detect(request));
+  row.detect_ms = MsSince(t0);
+  Seen seen = Convert(detected, source_->sim().cell().bin, o_.wall_clearance);
+  // Localized: the bin where the station's localization puts it (from the bin_view only its
+  // floor height is measured; its x and y would come from the odometry).
+  if (o_.base == "localized") {
+    seen.bin.X_B_bin =
+        source_->sim().Truth().X_W_base.inverse() * source_->sim().cell().bin.X_W_bin;
+  }
+  row.instances = static_cast<int>(seen.parts.size());
+  row.cloud_points = seen.cloud.points.size();
+  for (const grasp::PartIn& p : seen.parts) row.pickable += p.pickable;
+  if (seen.parts.empty()) {
+    row.failure = Failure::kNoGrasp;
+    row.reason = "no grasp: perception found no part (" + detected.message + ")";
+    return row;
+  }
+  sim::RobotSim& sim = source_->sim();
+  // The base pose the robot plans with: its odometry, or corrected by the refined bin.
+  ExecScene exec_scene;
+  exec_scene.X_world_base = sim.Snapshot().X_W_base_odometry;
+  if (o_.base == "bin")
+    exec_scene.X_world_base = sim.cell().bin.X_W_bin * detected.X_B_bin.inverse();
+  if (o_.base == "localized") exec_scene.X_world_base = sim.Truth().X_W_base;
+  exec_scene.cloud_B = seen.cloud;
+  motion::SceneIn reach_scene;
+  reach_scene.X_world_base = exec_scene.X_world_base;
+  ReachOptions ro;
+  ro.open_width = gripper_.width_max;
+  ro.sequential = o_.reach_sequential;
+  MotionReachability reach(*motion_, StartState(sim), reach_scene, seen.cloud, ro);
+  grasp::Candidate best;
+  Eigen::Vector3d p_B = Eigen::Vector3d::Zero();
+  CELL_ASSIGN_OR_RETURN(const bool planned, Plan(seen, reach, index == 0, row, &best, &p_B));
+  if (!planned) return row;
+  if (o_.target_margin > 0 && best.cloud_label != 0) {
+    for (const grasp::PartIn& p : seen.parts) {
+      if (p.instance_id != best.instance_id) continue;
+      row.claimed = ClaimTargetPoints(model_->points.points, p.X_B_P, best.cloud_label,
+                                      o_.target_margin, &exec_scene.cloud_B);
+    }
+  }
+  ExecOptions eo;
+  eo.transfer_pose = o_.transfer_pose;
+  eo.hold_s = o_.hold_s;
+  eo.planning.timeout_s = o_.pick_timeout_s;
+  eo.planning.seed = scene.seed;
+  row.grasp = best;
+  CELL_ASSIGN_OR_RETURN(row.exec, ExecuteGrasp(sim, *motion_, best, p_B, exec_scene, eo));
+  row.executed = true;
+  row.failure = row.exec.failure;
+  row.reason = row.exec.reason;
+  return row;
+}
+
+void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& report) {
+  std::vector<double> plan_ms, reach_ms, excl_ms, pick_ms, detect_ms, generated, returned, calls;
+  std::map<std::string, double> stages;
+  std::map<grasp::Rejection, uint64_t> rejections;
+  std::map<std::string, int> kinds;
+  nlohmann::json failures = nlohmann::json::array(), per_scene = nlohmann::json::array();
+  int ok = 0, planned = 0;
+  for (const Row& r : rows) {
+    ok += r.failure == Failure::kNone;
+    detect_ms.push_back(r.detect_ms);
+    if (r.plan_ms >= 0) {
+      ++planned;
+      plan_ms.push_back(r.plan_ms);
+      reach_ms.push_back(r.reach_ms);
+      excl_ms.push_back(r.plan_ms - r.reach_ms);
+      generated.push_back(r.generated);
+      returned.push_back(r.returned);
+      calls.push_back(r.reach_calls);
+      for (const auto& [k, v] : r.stages) stages[k] += v;
+      for (const auto& [k, v] : r.rejections) rejections[k] += v;
+    }
+    if (r.executed) pick_ms.push_back(r.exec.plan_ms);
+    ++kinds[FailureName(r.failure)];
+    if (r.failure != Failure::kNone) {
+      failures.push_back({{"scene", r.index},
+                          {"seed", r.seed},
+                          {"kind", FailureName(r.failure)},
+                          {"reason", r.reason}});
+    }
+    nlohmann::json s = {{"scene", r.index},
+                        {"seed", r.seed},
+                        {"instances", r.instances},
+                        {"pickable", r.pickable},
+                        {"cloud_points", r.cloud_points},
+                        {"detect_ms", r.detect_ms},
+                        {"plan_grasps_ms", r.plan_ms},
+                        {"reachability_ms", r.reach_ms},
+                        {"reachability_calls", r.reach_calls},
+                        {"candidates", r.generated},
+                        {"grasps", r.returned},
+                        {"grasp", r.grasp_name},
+                        {"score", r.grasp_score},
+                        {"result", FailureName(r.failure)}};
+    if (r.executed) {
+      const grasp::Candidate& g = r.grasp;
+      const Eigen::Vector3d mid_T =
+          g.X_B_T_grasp.inverse() * (0.5 * (g.contact.left.p + g.contact.right.p));
+      s["grasp_width_mm"] = g.grasp_width * 1e3;
+      s["grip_force_n"] = g.grip_force;
+      s["approach_tilt_deg"] =
+          std::acos(std::clamp(-g.X_B_T_grasp.linear()(2, 2), -1.0, 1.0)) * 180 / M_PI;
+      s["contact_z_mm"] = mid_T.z() * 1e3;
+      s["plan_pick_ms"] = r.exec.plan_ms;
+      s["target"] = r.exec.target.id;
+      s["target_match_mm"] = r.exec.target.distance * 1e3;
+      s["motion_s"] = r.exec.plan_duration_s;
+      s["sim_s"] = r.exec.sim_s;
+      s["claimed_points"] = r.claimed;
+      if (!r.exec.new_collisions.empty()) s["collisions"] = r.exec.new_collisions;
+      const motion::PlanTiming& t = r.exec.plan_timing;
+      s["plan_pick_stage_ms"] = {{"setup", t.setup_s * 1e3},   {"ik", t.ik_s * 1e3},
+                                 {"search", t.search_s * 1e3}, {"simplify", t.simplify_s * 1e3},
+                                 {"timing", t.timing_s * 1e3}, {"validate", t.validate_s * 1e3}};
+      nlohmann::json segs = nlohmann::json::array();
+      for (const SegmentRun& g : r.exec.segments) segs.push_back({g.name, g.outcome});
+      s["segments"] = segs;
+    }
+    if (r.failure != Failure::kNone) s["reason"] = r.reason;
+    if (!r.rejected.empty()) {
+      nlohmann::json list = nlohmann::json::array();
+      for (const grasp::Candidate& c : r.rejected) {
+        list.push_back({{"instance", c.instance_id},
+                        {"grasp", c.name},
+                        {"reason", grasp::RejectionName(c.rejection)},
+                        {"detail", c.detail}});
+      }
+      s["rejected"] = list;
+    }
+    per_scene.push_back(s);
+  }
+  const double n = static_cast<double>(rows.size());
+  report.Set("scenes", rows.size());
+  report.Set("parts", o.parts);
+  report.Set("grasp_success_rate", ok / n);
+  report.Set("time_ms_p50", Percentile(plan_ms, 0.5));
+  report.Set("time_ms_p95", Percentile(plan_ms, 0.95));
+  report.Set("reachability_ms_p50", Percentile(reach_ms, 0.5));
+  report.Set("reachability_ms_p95", Percentile(reach_ms, 0.95));
+  report.Set("time_excl_reachability_ms_p50", Percentile(excl_ms, 0.5));
+  report.Set("reachability_calls_p50", Percentile(calls, 0.5));
+  report.Set("plan_pick_ms_p50", Percentile(pick_ms, 0.5));
+  report.Set("plan_pick_ms_p95", Percentile(pick_ms, 0.95));
+  report.Set("detect_ms_p50", Percentile(detect_ms, 0.5));
+  report.Set("candidates_generated_p50", Percentile(generated, 0.5));
+  report.Set("grasps_returned_p50", Percentile(returned, 0.5));
+  nlohmann::json stage_json = nlohmann::json::object();
+  for (const auto& [k, v] : stages) stage_json[k] = planned > 0 ? v * 1e3 / planned : 0.0;
+  report.Set("stage_ms_mean", stage_json);
+  std::vector<std::pair<uint64_t, grasp::Rejection>> sorted;
+  for (const auto& [k, v] : rejections) sorted.emplace_back(v, k);
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  nlohmann::json rej = nlohmann::json::array();
+  for (const auto& [count, why] : sorted)
+    rej.push_back({{"reason", grasp::RejectionName(why)}, {"count", count}});
+  report.Set("rejections", rej);
+  nlohmann::json kind_json = nlohmann::json::object();
+  for (const auto& [k, v] : kinds) kind_json[k] = v;
+  report.Set("failure_kinds", kind_json);
+  report.Set("failures", failures);
+  report.Set("transfer_pose", o.transfer_pose);
+  report.Set("base_pose",
+             o.base == "localized"
+                 ? std::string("localized (the true base, as LocateStation measures it)")
+             : o.base == "bin" ? std::string("odometry corrected by the refined bin")
+                               : std::string("odometry (what the robot believes)"));
+  report.Set("target_margin_m", o.target_margin);
+  report.Set("per_scene", per_scene);
+}
+
+int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) {
+  GraspOptions o = given;
+  o.root = cell_motion::FindRoot(o.root);
+  if (o.scenes < 1 || o.scenes > 10000) {
+    return Bad(absl::StrFormat("--scenes must lie in [1, 10000], got %d", o.scenes));
+  }
+  if (o.parts < 1 || o.parts > 60) {
+    return Bad(absl::StrFormat("--parts must lie in [1, 60], got %d", o.parts));
+  }
+  if (!(o.hold_s >= 0) || !(o.pick_timeout_s > 0) || !(o.wall_clearance >= 0) ||
+      !(o.target_margin >= 0)) {
+    return Bad("--hold-s, --wall-clearance and --target-margin must be >= 0, --pick-timeout-s > 0");
+  }
+  if (o.base != "odometry" && o.base != "bin" && o.base != "localized") {
+    return Bad("--base '" + o.base + "' unknown (odometry, bin or localized)");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.root + "/sim/assets/cell/cell.yaml", ec)) {
+    return Bad("--root '" + o.root + "' has no sim/assets/cell/cell.yaml");
+  }
+  auto bench = GraspBench::Create(o, c.seed);
+  if (!bench.ok()) return Bad(std::string(bench.status().message()));
+  std::vector<Row> rows;
+  for (int i = 0; i < o.scenes; ++i) {
+    absl::StatusOr<Row> row = (*bench)->RunScene(i);
+    if (!row.ok()) {
+      std::fprintf(stderr, "cell-bench grasp: scene %d: %s\n", i,
+                   std::string(row.status().message()).c_str());
+      return 1;
+    }
+    const Row& r = *row;
+    std::fprintf(stderr,
+                 "grasp scene %d/%d (seed %llu): %d instances (%d pickable), %u candidates, %u "
+                 "grasps, PlanGrasps %.1f ms (reach %.1f ms, %d IK calls), PlanPick %.0f ms: "
+                 "%s\n",
+                 i + 1, o.scenes, static_cast<unsigned long long>(r.seed), r.instances, r.pickable,
+                 r.generated, r.returned, r.plan_ms, r.reach_ms, r.reach_calls,
+                 r.executed ? r.exec.plan_ms : 0.0,
+                 r.failure == Failure::kNone ? "held" : r.reason.c_str());
+    rows.push_back(*row);
+  }
+  Summarize(rows, o, report);
+  FILE* table = c.json_path == "-" ? stderr : stdout;
+  std::fprintf(table, "%5s %5s %9s %8s %8s %9s  %s\n", "scene", "pick", "plan_ms", "reach_ms",
+               "cands", "pick_ms", "result");
+  for (const Row& r : rows) {
+    std::fprintf(table, "%5d %5d %9.1f %8.1f %8u %9.0f  %s\n", r.index, r.pickable, r.plan_ms,
+                 r.reach_ms, r.generated, r.executed ? r.exec.plan_ms : 0.0,
+                 r.failure == Failure::kNone ? "held" : r.reason.substr(0, 90).c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+SuiteRun AddGraspSuite(CLI::App& suite) {
+  auto o = std::make_shared<GraspOptions>();
+  suite.add_option("--scenes", o->scenes, "simulated bins (scene i uses seed + i)")
+      ->capture_default_str();
+  suite.add_option("--parts", o->parts, "brackets per bin")->capture_default_str();
+  suite.add_option(
+      "--root", o->root,
+      "repository root (sim/assets); default $CELL_SOURCE_DIR, ., or above the binary");
+  suite
+      .add_option("--transfer-pose", o->transfer_pose,
+                  "named pose of limits.yaml the part is carried to after the lift")
+      ->capture_default_str();
+  suite.add_option("--rejected", o->rejected,
+                   "list this many rejected candidates per scene in per_scene (name, reason, "
+                   "detail)");
+  suite.add_option("--hold-s", o->hold_s, "sim seconds the part is held at the transfer pose")
+      ->capture_default_str();
+  suite.add_option("--pick-timeout-s", o->pick_timeout_s, "PlanPick budget, s")
+      ->capture_default_str();
+  suite
+      .add_option("--wall-clearance", o->wall_clearance,
+                  "clearance the gripper keeps from the bin walls, m")
+      ->capture_default_str();
+  suite
+      .add_option("--base", o->base,
+                  "base pose for motion planning: odometry (what the robot believes), bin "
+                  "(corrected by perception's refined bin) or localized (the true base, as "
+                  "LocateStation measures it to < 1 mm)")
+      ->capture_default_str();
+  suite
+      .add_option(
+          "--target-margin", o->target_margin,
+          "m; > 0: scene points within this distance of the target's detected model are "
+          "the target's in PlanPick's scene (0: its cloud label only, as the cell sends it)")
+      ->capture_default_str();
+  suite.add_flag("--reach-sequential", o->reach_sequential,
+                 "one ComputeIk call per reachability query (to measure the grouping)");
+  suite.add_option("--cache-dir", o->cache_dir, "perception model cache")->capture_default_str();
+  suite.add_option("--grasp-cache-dir", o->grasp_cache_dir, "sampled-grasp cache")
+      ->capture_default_str();
+  suite.footer(
+      "Per scene (seed + scene index): a settled bin of --parts brackets, the robot walked to the "
+      "bin station and its wrist camera at bin_view; DetectParts (perception core); PlanGrasps "
+      "(grasp core) with reachability by the motion core's ComputeIk; the best grasp planned "
+      "with PlanPick (transfer to --transfer-pose), run in the simulator and held --hold-s; "
+      "success = the simulator's truth has the detected part in the gripper after the lift, the "
+      "transfer and the hold, and no robot contact. Keys: scenes, grasp_success_rate, "
+      "time_ms_p50/p95 (PlanGrasps wall), reachability_ms_p50/p95, "
+      "time_excl_reachability_ms_p50, stage_ms_mean, plan_pick_ms_p50/p95, "
+      "candidates_generated_p50, rejections, failure_kinds, failures, per_scene.");
+  return [o](const CommonOptions& c, Report& r) { return RunGrasp(*o, c, r); };
+}
+
+}  // namespace cell::bench
