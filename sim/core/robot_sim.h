@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -204,6 +205,7 @@ class RobotSim {
   struct ActiveTrajectory;
   std::unique_ptr<ActiveTrajectory> trajectory_;
   std::map<std::string, ExecutionProgress> finished_;  ///< last progress of ended trajectories
+  std::deque<std::string> finished_order_;  ///< their ids, oldest first (bounded history)
   uint64_t trajectory_counter_ = 0;
   std::vector<Eigen::VectorXd> path_history_;  ///< for the watchdog retreat
   struct GripperState;

@@ -107,8 +107,14 @@ void RobotSim::FinishTrajectoryLocked(ExecutionOutcome outcome, const std::strin
   p.outcome = outcome;
   p.message = message;
   ++p.sequence;
+  // The last 64 ended trajectories stay queryable; the oldest goes first (ids are not in
+  // lexicographic order: "traj-100" < "traj-11").
+  if (finished_.emplace(p.id, p).second) finished_order_.push_back(p.id);
   finished_[p.id] = p;
-  if (finished_.size() > 64) finished_.erase(finished_.begin());
+  while (finished_order_.size() > 64) {
+    finished_.erase(finished_order_.front());
+    finished_order_.pop_front();
+  }
   // Hold where the arm is now (not where the trajectory wanted it).
   q_hold_ = world_->JointPositions();
   if (trajectory_->retreat) retreating_ = false;

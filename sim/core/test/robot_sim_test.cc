@@ -100,6 +100,20 @@ TEST(RobotSimTest, BadCommandsAreRefusedAndNothingMoves) {
   EXPECT_FALSE(after.moving);
 }
 
+// Ended trajectories stay queryable past the hundredth: the bounded history drops the oldest,
+// not the lexicographically first id ("traj-100" < "traj-11").
+TEST(RobotSimTest, TheHundredthTrajectoryIsStillKnownWhenItEnds) {
+  auto sim = MakeSim();
+  ASSERT_TRUE(sim);
+  sim->AdvanceForTest(0.5);
+  for (int i = 0; i < 130; ++i) {
+    const Eigen::VectorXd q = sim->Snapshot().q;
+    const ExecutionProgress p = Execute(*sim, ArmMove(sim->robot(), q, {q}, 0.02));
+    ASSERT_TRUE(p.done) << "trajectory " << i << ": " << p.message;
+    ASSERT_EQ(p.outcome, ExecutionOutcome::kSucceeded) << "trajectory " << i << ": " << p.message;
+  }
+}
+
 TEST(RobotSimTest, EstopMidTrajectoryStopsWithinOneControlPeriodAndNeedsAReset) {
   auto sim = MakeSim();
   ASSERT_TRUE(sim);
