@@ -48,6 +48,7 @@ open_margin: 0.012                    # opening beyond the grasp width for the a
 grip_force: 120                       # N per jaw, capped by the gripper (a 2.3 kg part held
                                       # off its centre needs the torsional friction)
 close_speed: 0.05                     # m/s
+slip_safety_factor: 1.5               # slip torque and load below friction limits / this
 max_approach_tilt: 0.8                # rad from straight down (steeper approaches into a pile
                                       # slid off thin edges and into parts the camera hid)
 max_position_stddev: 0.004            # m: a worse pose gets model-free grasps only

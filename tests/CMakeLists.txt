@@ -30,6 +30,8 @@ cell_script_test(motion_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/motion_bench_test.sh ${root} ${bin})
 cell_script_test(perception_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/perception_bench_test.sh ${root} ${bin})
+cell_script_test(grasp_bench_test LABELS integration
+  COMMAND bash ${root}/tests/integration/grasp_bench_test.sh ${root} ${bin})
 cell_script_test(cellctl_detect_test LABELS integration
   COMMAND bash ${root}/tests/integration/cellctl_detect_test.sh ${root} ${bin})
 cell_script_test(pose_bench_test LABELS integration

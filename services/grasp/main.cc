@@ -97,6 +97,8 @@ void AddPlannerOptions(common::ConfigSchema& s) {
       .Double("open_margin", d.open_margin, 0, 0.1, "opening added to the grasp width, m")
       .Double("grip_force", d.grip_force, 0.1, 10000, "grip force per jaw, N (capped by gripper)")
       .Double("close_speed", d.close_speed, 0.001, 1, "closing speed, m/s")
+      .Double("slip_safety_factor", d.slip_safety_factor, 1, 100,
+              "the slip check's torque and load stay below the friction limits divided by this")
       .Double("max_approach_tilt", d.max_approach_tilt, 0, 3.1416,
               "largest approach tilt from straight down for bin picks, rad")
       .Double("max_position_stddev", d.max_position_stddev, 0, 0.1,
@@ -189,6 +191,7 @@ absl::StatusOr<GraspPlannerConfig> PlannerConfigFrom(const common::Config& c) {
   d.open_margin = c.GetDouble("open_margin");
   d.grip_force = c.GetDouble("grip_force");
   d.close_speed = c.GetDouble("close_speed");
+  d.slip_safety_factor = c.GetDouble("slip_safety_factor");
   d.max_approach_tilt = c.GetDouble("max_approach_tilt");
   d.max_position_stddev = c.GetDouble("max_position_stddev");
   d.max_rotation_stddev = c.GetDouble("max_rotation_stddev");

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   if (argc >= 2 && kPlanned.count(argv[1]) > 0) {
     std::cerr << "cell-bench: suite '" << argv[1] << "' is not built yet: it comes with "
               << kPlanned.at(argv[1])
-              << ". Available suites: rpc, sim, mbm, motion, pose, perception\n";
+              << ". Available suites: rpc, sim, mbm, motion, pose, perception, grasp\n";
     return 2;
   }
   CLI::App app(

@@ -68,6 +68,9 @@ struct GraspPlannerConfig {
   double open_margin = 0.012;       ///< m added to the grasp width for the approach
   double grip_force = 120.0;        ///< N per jaw (capped by the gripper)
   double close_speed = 0.05;        ///< m/s
+  /// The slip check's torque and load must stay below the pads' friction limits divided by
+  /// this (>= 1): oily cast surfaces, draft angles and worn pads hold less than the model.
+  double slip_safety_factor = 1.5;
   double min_score = 0.2;
   uint32_t max_grasps = 10;
   /// Largest approach tilt from straight down for bin picks, rad.

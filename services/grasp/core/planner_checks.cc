@@ -48,7 +48,9 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     s.p_B_com = target.X_B_P * type.p_P_com;
     s.p_B_contact_mid = 0.5 * (c.contact.left.p + c.contact.right.p);
     s.closing_axis_B = c.X_B_T_grasp.linear().col(1);
-    s.grip_force = c.grip_force;
+    // The friction limits are divided by the safety factor (oily cast surfaces, draft angles,
+    // worn pads hold less than the nominal patch).
+    s.grip_force = c.grip_force / std::max(1.0, cfg.slip_safety_factor);
     s.friction = in.gripper.friction_coefficient > 0 ? in.gripper.friction_coefficient
                                                      : part->second.friction;
     s.patch_radius = c.contact.patch_radius;
