@@ -39,6 +39,7 @@
 #include "services/perception/core/segmenter.h"
 #include "tools/cell-bench/grasp_exec.h"
 #include "tools/cell-bench/grasp_reach.h"
+#include "tools/cell-bench/grasp_suite_internal.h"
 #include "tools/cell-bench/motion_problems.h"
 #include "tools/cell-bench/perception_scenes.h"
 #include "tools/cell-bench/suite.h"
@@ -54,22 +55,6 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-
-struct GraspOptions {
-  int scenes = 50;
-  int parts = 20;
-  std::string root;
-  std::string cache_dir = "/tmp/cell-bench-perception-cache";
-  std::string grasp_cache_dir = "/tmp/cell-bench-grasp-cache";
-  std::string transfer_pose = "bin_view";
-  double pick_timeout_s = 20.0;
-  double hold_s = 1.0;
-  double wall_clearance = 0.005;
-  std::string base = "localized";
-  double target_margin = 0.0;
-  bool reach_sequential = false;
-  int rejected = 0;  ///< rejected candidates listed per scene
-};
 
 int Bad(const std::string& message) {
   std::fprintf(stderr, "cell-bench grasp: %s\n", message.c_str());
@@ -135,28 +120,6 @@ Seen Convert(const perception::DetectResult& d, const model::Bin& cell_bin, doub
   s.bin.wall_clearance = clearance;
   return s;
 }
-
-struct Row {
-  int index = 0;
-  uint64_t seed = 0;
-  int instances = 0, pickable = 0;
-  double detect_ms = 0.0;
-  double plan_ms = -1.0, reach_ms = 0.0;  ///< PlanGrasps; -1 when it did not run
-  int reach_calls = 0;
-  int claimed = 0;  ///< cloud points given to the target (--target-margin)
-  size_t cloud_points = 0;
-  grasp::Candidate grasp;  ///< the best one, when there is one
-  uint32_t generated = 0, returned = 0;
-  std::map<std::string, double> stages;
-  std::map<grasp::Rejection, uint32_t> rejections;
-  std::vector<grasp::Candidate> rejected;  ///< the first --rejected of them
-  std::string grasp_name;
-  double grasp_score = 0.0;
-  ExecResult exec;
-  bool executed = false;
-  Failure failure = Failure::kNone;
-  std::string reason;
-};
 
 // The robot's joint state now (full, as GetJointState reports it).
 motion::JointStateIn StartState(const sim::RobotSim& sim) {
@@ -319,127 +282,6 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   row.failure = row.exec.failure;
   row.reason = row.exec.reason;
   return row;
-}
-
-void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& report) {
-  std::vector<double> plan_ms, reach_ms, excl_ms, pick_ms, detect_ms, generated, returned, calls;
-  std::map<std::string, double> stages;
-  std::map<grasp::Rejection, uint64_t> rejections;
-  std::map<std::string, int> kinds;
-  nlohmann::json failures = nlohmann::json::array(), per_scene = nlohmann::json::array();
-  int ok = 0, planned = 0;
-  for (const Row& r : rows) {
-    ok += r.failure == Failure::kNone;
-    detect_ms.push_back(r.detect_ms);
-    if (r.plan_ms >= 0) {
-      ++planned;
-      plan_ms.push_back(r.plan_ms);
-      reach_ms.push_back(r.reach_ms);
-      excl_ms.push_back(r.plan_ms - r.reach_ms);
-      generated.push_back(r.generated);
-      returned.push_back(r.returned);
-      calls.push_back(r.reach_calls);
-      for (const auto& [k, v] : r.stages) stages[k] += v;
-      for (const auto& [k, v] : r.rejections) rejections[k] += v;
-    }
-    if (r.executed) pick_ms.push_back(r.exec.plan_ms);
-    ++kinds[FailureName(r.failure)];
-    if (r.failure != Failure::kNone) {
-      failures.push_back({{"scene", r.index},
-                          {"seed", r.seed},
-                          {"kind", FailureName(r.failure)},
-                          {"reason", r.reason}});
-    }
-    nlohmann::json s = {{"scene", r.index},
-                        {"seed", r.seed},
-                        {"instances", r.instances},
-                        {"pickable", r.pickable},
-                        {"cloud_points", r.cloud_points},
-                        {"detect_ms", r.detect_ms},
-                        {"plan_grasps_ms", r.plan_ms},
-                        {"reachability_ms", r.reach_ms},
-                        {"reachability_calls", r.reach_calls},
-                        {"candidates", r.generated},
-                        {"grasps", r.returned},
-                        {"grasp", r.grasp_name},
-                        {"score", r.grasp_score},
-                        {"result", FailureName(r.failure)}};
-    if (r.executed) {
-      const grasp::Candidate& g = r.grasp;
-      const Eigen::Vector3d mid_T =
-          g.X_B_T_grasp.inverse() * (0.5 * (g.contact.left.p + g.contact.right.p));
-      s["grasp_width_mm"] = g.grasp_width * 1e3;
-      s["grip_force_n"] = g.grip_force;
-      s["approach_tilt_deg"] =
-          std::acos(std::clamp(-g.X_B_T_grasp.linear()(2, 2), -1.0, 1.0)) * 180 / M_PI;
-      s["contact_z_mm"] = mid_T.z() * 1e3;
-      s["plan_pick_ms"] = r.exec.plan_ms;
-      s["target"] = r.exec.target.id;
-      s["target_match_mm"] = r.exec.target.distance * 1e3;
-      s["motion_s"] = r.exec.plan_duration_s;
-      s["sim_s"] = r.exec.sim_s;
-      s["claimed_points"] = r.claimed;
-      if (!r.exec.new_collisions.empty()) s["collisions"] = r.exec.new_collisions;
-      const motion::PlanTiming& t = r.exec.plan_timing;
-      s["plan_pick_stage_ms"] = {{"setup", t.setup_s * 1e3},   {"ik", t.ik_s * 1e3},
-                                 {"search", t.search_s * 1e3}, {"simplify", t.simplify_s * 1e3},
-                                 {"timing", t.timing_s * 1e3}, {"validate", t.validate_s * 1e3}};
-      nlohmann::json segs = nlohmann::json::array();
-      for (const SegmentRun& g : r.exec.segments) segs.push_back({g.name, g.outcome});
-      s["segments"] = segs;
-    }
-    if (r.failure != Failure::kNone) s["reason"] = r.reason;
-    if (!r.rejected.empty()) {
-      nlohmann::json list = nlohmann::json::array();
-      for (const grasp::Candidate& c : r.rejected) {
-        list.push_back({{"instance", c.instance_id},
-                        {"grasp", c.name},
-                        {"reason", grasp::RejectionName(c.rejection)},
-                        {"detail", c.detail}});
-      }
-      s["rejected"] = list;
-    }
-    per_scene.push_back(s);
-  }
-  const double n = static_cast<double>(rows.size());
-  report.Set("scenes", rows.size());
-  report.Set("parts", o.parts);
-  report.Set("grasp_success_rate", ok / n);
-  report.Set("time_ms_p50", Percentile(plan_ms, 0.5));
-  report.Set("time_ms_p95", Percentile(plan_ms, 0.95));
-  report.Set("reachability_ms_p50", Percentile(reach_ms, 0.5));
-  report.Set("reachability_ms_p95", Percentile(reach_ms, 0.95));
-  report.Set("time_excl_reachability_ms_p50", Percentile(excl_ms, 0.5));
-  report.Set("reachability_calls_p50", Percentile(calls, 0.5));
-  report.Set("plan_pick_ms_p50", Percentile(pick_ms, 0.5));
-  report.Set("plan_pick_ms_p95", Percentile(pick_ms, 0.95));
-  report.Set("detect_ms_p50", Percentile(detect_ms, 0.5));
-  report.Set("candidates_generated_p50", Percentile(generated, 0.5));
-  report.Set("grasps_returned_p50", Percentile(returned, 0.5));
-  nlohmann::json stage_json = nlohmann::json::object();
-  for (const auto& [k, v] : stages) stage_json[k] = planned > 0 ? v * 1e3 / planned : 0.0;
-  report.Set("stage_ms_mean", stage_json);
-  std::vector<std::pair<uint64_t, grasp::Rejection>> sorted;
-  for (const auto& [k, v] : rejections) sorted.emplace_back(v, k);
-  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
-  nlohmann::json rej = nlohmann::json::array();
-  for (const auto& [count, why] : sorted)
-    rej.push_back({{"reason", grasp::RejectionName(why)}, {"count", count}});
-  report.Set("rejections", rej);
-  nlohmann::json kind_json = nlohmann::json::object();
-  for (const auto& [k, v] : kinds) kind_json[k] = v;
-  report.Set("failure_kinds", kind_json);
-  report.Set("failures", failures);
-  report.Set("transfer_pose", o.transfer_pose);
-  report.Set("base_pose",
-             o.base == "localized"
-                 ? std::string("localized (the true base, as LocateStation measures it)")
-             : o.base == "bin" ? std::string("odometry corrected by the refined bin")
-                               : std::string("odometry (what the robot believes)"));
-  report.Set("target_margin_m", o.target_margin);
-  report.Set("per_scene", per_scene);
 }
 
 int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) {
