@@ -128,8 +128,8 @@ absl::Status PrepareParts(Model& model) {
   return absl::OkStatus();
 }
 
-std::vector<ModelGrasp> GraspsFor(const Model& model, const PreparedPart& part,
-                                  const Gripper& gripper) {
+const std::vector<ModelGrasp>& GraspsFor(const Model& model, const PreparedPart& part,
+                                         const Gripper& gripper, Work& work) {
   const auto configured = model.config.grippers.find(gripper.name);
   if (configured != model.config.grippers.end()) {
     const Gripper& c = configured->second;
@@ -142,7 +142,9 @@ std::vector<ModelGrasp> GraspsFor(const Model& model, const PreparedPart& part,
   }
   // A request's own gripper: the annotations analysed for it (sampling is left to the
   // configured grippers; it costs too much per request).
-  return Analyse(model.config, part, gripper, nullptr);
+  auto [it, fresh] = work.own_grasps.try_emplace(part.type->name);
+  if (fresh) it->second = Analyse(model.config, part, gripper, nullptr);
+  return it->second;
 }
 
 absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in) {

@@ -100,7 +100,7 @@ void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams
   // Backed-off variants ("name@6mm") are tried only while the annotation has no passing
   // variant yet: they are the same grasp, and one of them is enough.
   std::set<std::string> passed;
-  for (const ModelGrasp& g : GraspsFor(model, part, in.gripper)) {
+  for (const ModelGrasp& g : GraspsFor(model, part, in.gripper, work)) {
     if (in.stop && in.stop()) return;
     const std::string base = g.name.substr(0, g.name.find('@'));
     if (passed.count(base) > 0) continue;

@@ -31,10 +31,13 @@ struct Model {
 /// Loads part meshes and analyses/samples the model grasps for every configured gripper.
 absl::Status PrepareParts(Model& model);
 
+struct Work;
+
 /// The model grasps of `part` for `gripper`: the configured gripper's list when the names and
-/// geometry match, else analysed now for this request's gripper (not cached).
-std::vector<ModelGrasp> GraspsFor(const Model& model, const PreparedPart& part,
-                                  const Gripper& gripper);
+/// geometry match, else its annotations analysed for this request's gripper, once per part
+/// type and request (kept in `work`).
+const std::vector<ModelGrasp>& GraspsFor(const Model& model, const PreparedPart& part,
+                                         const Gripper& gripper, Work& work);
 
 /// INVALID_ARGUMENT naming the field for a malformed request.
 absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in);
@@ -47,6 +50,8 @@ struct Work {
   uint32_t generated = 0;
   std::map<Source, uint32_t> by_source;
   uint32_t max_rejected = 20;
+  /// Annotations analysed for a request's own gripper, by part type (GraspsFor).
+  std::map<std::string, std::vector<ModelGrasp>> own_grasps;
   void Reject(Candidate c, Rejection why, std::string detail);
 };
 
