@@ -109,8 +109,7 @@ void RobotSim::FinishTrajectoryLocked(ExecutionOutcome outcome, const std::strin
   ++p.sequence;
   // The last 64 ended trajectories stay queryable; the oldest goes first (ids are not in
   // lexicographic order: "traj-100" < "traj-11").
-  if (finished_.emplace(p.id, p).second) finished_order_.push_back(p.id);
-  finished_[p.id] = p;
+  if (finished_.insert_or_assign(p.id, p).second) finished_order_.push_back(p.id);
   while (finished_order_.size() > 64) {
     finished_.erase(finished_order_.front());
     finished_order_.pop_front();

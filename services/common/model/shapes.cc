@@ -327,23 +327,14 @@ absl::Status WritePly(const TriangleMesh& mesh, const std::string& path) {
   TriangleMesh with_normals = mesh;
   if (with_normals.normals.empty()) ComputeVertexNormals(with_normals);
   const TriangleMesh* m = &with_normals;
-  // Binary data must not start with a whitespace byte (see CheckBinaryPlyStart): a safe vertex
-  // is swapped to the front, and when there is none (a box of ±0.08 m: both start with 0x0A)
-  // the file is written as ASCII PLY, with floats that read back exactly.
-  size_t safe = m->vertices.size();
-  for (size_t i = 0; i < m->vertices.size() && safe == m->vertices.size(); ++i) {
+  // Binary data must not start with a whitespace byte (see CheckBinaryPlyStart): such a mesh
+  // (a box of ±0.08 m: -0.08f starts with 0x0A) is written as ASCII PLY, whose floats read back
+  // exactly.
+  bool ascii = false;
+  if (!m->vertices.empty()) {
     std::string x;
-    PutF32(x, m->vertices[i].x());
-    if (!IsPlyWhitespace(static_cast<unsigned char>(x[0]))) safe = i;
-  }
-  const bool ascii = safe == m->vertices.size() && !m->vertices.empty();
-  if (!ascii && safe != 0 && safe < m->vertices.size()) {
-    std::swap(with_normals.vertices[0], with_normals.vertices[safe]);
-    std::swap(with_normals.normals[0], with_normals.normals[safe]);
-    const int a = 0, b = static_cast<int>(safe);
-    for (Eigen::Vector3i& t : with_normals.triangles) {
-      for (int k = 0; k < 3; ++k) t[k] = t[k] == a ? b : (t[k] == b ? a : t[k]);
-    }
+    PutF32(x, m->vertices[0].x());
+    ascii = IsPlyWhitespace(static_cast<unsigned char>(x[0]));
   }
   std::string bytes = absl::StrFormat(
       "ply\nformat %s 1.0\ncomment written by cell::model::WritePly, metres\n"
