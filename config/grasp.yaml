@@ -23,7 +23,7 @@ model_cache: true                     # grasps sampled on the CAD, keyed by mesh
 
 # Reachability through the motion service (batched ComputeIk).
 motion_address: 127.0.0.1:50054
-motion_timeout_s: 5                   # per ComputeIk of a call without a deadline, s
+motion_timeout_s: 5                   # all ComputeIk calls of a request without a deadline, s
 ik_group: arm
 ik_tip_link: tcp
 ik_max_solutions: 4                   # per pose; one IK branch per candidate is chosen among them

@@ -64,7 +64,7 @@ void AddMotionOptions(common::ConfigSchema& s) {
   const MotionReachabilityOptions r;
   s.Address("motion_address", "127.0.0.1:50054", "motion service, for reachability and IK")
       .Double("motion_timeout_s", 5.0, 0.01, 600,
-              "budget of each ComputeIk of a call without a deadline, s")
+              "budget of all the ComputeIk calls of a request without a deadline, s")
       .String("ik_group", r.group, "planning group of the reachability IK", false)
       .String("ik_tip_link", r.tip_link, "link whose pose the grasp poses give", false)
       .Int("ik_max_solutions", r.max_solutions, 1, 64,

@@ -12,7 +12,8 @@
 // service at motion_address; UNAVAILABLE naming it when it does not answer.
 //
 // Deadlines: the call's deadline and cancellation enter the core as the stop predicate and
-// bound every ComputeIk call (a call without a deadline gets motion_timeout for each). When the
+// bound every ComputeIk call (a call without a deadline: motion_timeout for all its ComputeIk
+// calls together, from the call's start). When the
 // deadline passed (or the client cancelled) by the time the core returns, the RPC answers
 // DEADLINE_EXCEEDED (CANCELLED), never a partial result.
 //

@@ -70,17 +70,25 @@ MotionReachability::MotionReachability(
     : stub_(stub),
       options_(options),
       start_(start),
-      scene_(scene),
-      cloud_(cloud),
       fallback_ignore_labels_(std::move(fallback_ignore_labels)),
-      deadline_(deadline) {}
+      deadline_(deadline) {
+  request_.set_group(options_.group);
+  request_.set_tip_link(options_.tip_link);
+  request_.set_max_solutions(std::max<uint32_t>(1, options_.max_solutions));
+  request_.set_restarts(options_.restarts);
+  *request_.mutable_scene() = scene;
+  if (cloud != nullptr && cloud->num_points() > 0) {
+    mpb::Occupancy* occupancy = request_.mutable_scene()->mutable_occupancy();
+    *occupancy->mutable_cloud() = *cloud;
+    if (occupancy->cloud().frame().empty()) occupancy->mutable_cloud()->set_frame("base");
+    occupancy->set_resolution(options_.occupancy_resolution);
+  }
+}
 
 absl::StatusOr<mpb::ComputeIkResponse> MotionReachability::Call(
     const std::vector<const Query*>& targets, const std::vector<uint32_t>& ignore_labels,
     const std::vector<std::string>& group_names, const std::vector<double>& seed) {
-  mpb::ComputeIkRequest request;
-  request.set_group(options_.group);
-  request.set_tip_link(options_.tip_link);
+  mpb::ComputeIkRequest& request = request_;
   *request.mutable_seed() = start_;
   for (size_t j = 0; j < seed.size() && j < group_names.size(); ++j) {
     cpb::JointState* s = request.mutable_seed();
@@ -93,16 +101,11 @@ absl::StatusOr<mpb::ComputeIkResponse> MotionReachability::Call(
     }
   }
   request.mutable_seed()->clear_velocities();
+  request.clear_targets();
   for (const Query* q : targets) PoseToProto(q->X_B_T, request.add_targets()->mutable_x_base_tip());
-  request.set_max_solutions(std::max<uint32_t>(1, options_.max_solutions));
-  request.set_restarts(options_.restarts);
-  mpb::PlanningScene* scene = request.mutable_scene();
-  *scene = scene_;
-  if (cloud_ != nullptr && cloud_->num_points() > 0) {
-    mpb::Occupancy* occupancy = scene->mutable_occupancy();
-    *occupancy->mutable_cloud() = *cloud_;
-    if (occupancy->cloud().frame().empty()) occupancy->mutable_cloud()->set_frame("base");
-    occupancy->set_resolution(options_.occupancy_resolution);
+  if (request.scene().has_occupancy()) {
+    mpb::Occupancy* occupancy = request.mutable_scene()->mutable_occupancy();
+    occupancy->clear_ignore_labels();
     for (uint32_t label : ignore_labels) occupancy->add_ignore_labels(label);
   }
 

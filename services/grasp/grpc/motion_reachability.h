@@ -73,8 +73,9 @@ class MotionReachability final : public Reachability {
   motion::v1::MotionPlanner::StubInterface& stub_;
   MotionReachabilityOptions options_;
   const common::v1::JointState& start_;
-  const motion::v1::PlanningScene& scene_;
-  const common::v1::PointCloud* cloud_;
+  /// The request's fixed part (group, scene with the cloud as occupancy), built once; each
+  /// call sets its own targets, seed and ignored labels on it.
+  motion::v1::ComputeIkRequest request_;
   std::vector<uint32_t> fallback_ignore_labels_;
   std::chrono::system_clock::time_point deadline_;
   int calls_ = 0;
