@@ -28,13 +28,11 @@ double FrictionFor(const PreparedPart& part, const Gripper& gripper) {
 }
 
 std::vector<ModelGrasp> Analyse(const GraspPlannerConfig& config, const PreparedPart& part,
-                                const Gripper& gripper, std::vector<std::string>* refused) {
+                                const Gripper& gripper) {
   ContactOptions contact;
   contact.friction_coefficient = FrictionFor(part, gripper);
   std::vector<ModelGrasp> out;
   for (const model::GraspAnnotation& a : part.type->grasps) {
-    bool any = false;
-    std::string why;
     // The annotation as written, then backed off along the approach: a gripper whose
     // fingertips reach further than the annotation assumed would otherwise touch the support.
     for (const double depth : config.annotation_backoffs) {
@@ -46,17 +44,10 @@ std::vector<ModelGrasp> Analyse(const GraspPlannerConfig& config, const Prepared
         const Eigen::Isometry3d X_P_T = a.X_P_tcp * Eigen::Translation3d(0.0, 0.0, -depth);
         g.X_P_T = flip == 0 ? X_P_T : Flipped(X_P_T);
         g.contact = AnalyzeContacts(*part.mesh, gripper, g.X_P_T, contact);
-        if (g.contact.rejection != Rejection::kNone || !g.contact.found) {
-          if (why.empty()) {
-            why = absl::StrCat(RejectionName(g.contact.rejection), " ", g.contact.detail);
-          }
-          continue;
-        }
-        any = true;
+        if (g.contact.rejection != Rejection::kNone || !g.contact.found) continue;
         out.push_back(std::move(g));
       }
     }
-    if (!any && refused != nullptr) refused->push_back(absl::StrCat(a.name, ": ", why));
   }
   return out;
 }
@@ -118,7 +109,7 @@ absl::Status PrepareParts(Model& model) {
     CELL_ASSIGN_OR_RETURN(model::TriangleMesh mesh, model::LoadMesh(type.mesh_ply));
     part.mesh = std::make_unique<MeshRaycaster>(mesh);
     for (const auto& [name, gripper] : model.config.grippers) {
-      std::vector<ModelGrasp> grasps = Analyse(model.config, part, gripper, &part.refused);
+      std::vector<ModelGrasp> grasps = Analyse(model.config, part, gripper);
       CELL_ASSIGN_OR_RETURN(std::vector<ModelGrasp> sampled, Sampled(model.config, part, gripper));
       grasps.insert(grasps.end(), sampled.begin(), sampled.end());
       part.grasps[name] = std::move(grasps);
@@ -143,7 +134,7 @@ const std::vector<ModelGrasp>& GraspsFor(const Model& model, const PreparedPart&
   // A request's own gripper: the annotations analysed for it (sampling is left to the
   // configured grippers; it costs too much per request).
   auto [it, fresh] = work.own_grasps.try_emplace(part.type->name);
-  if (fresh) it->second = Analyse(model.config, part, gripper, nullptr);
+  if (fresh) it->second = Analyse(model.config, part, gripper);
   return it->second;
 }
 
@@ -175,24 +166,10 @@ absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in) {
   }
   CELL_RETURN_IF_ERROR(ValidateGripper(in.gripper, "gripper"));
   CELL_RETURN_IF_ERROR(CheckPose(in.bin.X_B_bin, "bin.x_base_bin"));
-  if (!(in.bin.inner_size.minCoeff() > 0) || !in.bin.inner_size.allFinite()) {
-    return absl::InvalidArgumentError(absl::StrCat("bin.inner_size: (", in.bin.inner_size.x(), ", ",
-                                                   in.bin.inner_size.y(), ", ",
-                                                   in.bin.inner_size.z(), ") must be positive"));
-  }
-  if (!(in.bin.wall_thickness >= 0) || !(in.bin.wall_clearance >= 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("bin: wall_thickness ", in.bin.wall_thickness,
-                                                   " and wall_clearance ", in.bin.wall_clearance,
-                                                   " must be >= 0"));
-  }
+  // The bin's size and walls and the cloud's labels are GraspWorld::Create's to check.
   if (in.cloud.points.empty()) {
     return absl::InvalidArgumentError(
         "scene_cloud: empty (the scene is needed for collision checks)");
-  }
-  if (!in.cloud.labels.empty() && in.cloud.labels.size() != in.cloud.points.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("scene_cloud.labels: ", in.cloud.labels.size(),
-                                                   " labels for ", in.cloud.points.size(),
-                                                   " points"));
   }
   for (size_t i = 0; i < in.cloud.points.size(); ++i) {
     if (!in.cloud.points[i].allFinite()) {

@@ -16,8 +16,6 @@ struct PreparedPart {
   std::unique_ptr<MeshRaycaster> mesh;
   double friction = 0.45;
   std::map<std::string, std::vector<ModelGrasp>> grasps;  ///< by gripper name
-  /// Annotated grasps the contact analysis refused at load, with why (logged once).
-  std::vector<std::string> refused;
 };
 
 /// The request-independent state.
