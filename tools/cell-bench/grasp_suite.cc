@@ -41,6 +41,7 @@
 #include "tools/cell-bench/grasp_reach.h"
 #include "tools/cell-bench/grasp_suite_internal.h"
 #include "tools/cell-bench/motion_problems.h"
+#include "tools/cell-bench/perception_requests.h"
 #include "tools/cell-bench/perception_scenes.h"
 #include "tools/cell-bench/suite.h"
 
@@ -64,30 +65,10 @@ int Bad(const std::string& message) {
 // The bracket's perception model, as suite `perception` loads it.
 absl::StatusOr<std::shared_ptr<const perception::PartModel>> LoadBracket(
     perception::ModelLibrary& library, const model::PartType& bracket) {
-  perception::PartModelSpec spec;
-  spec.part_type = bracket.name;
-  spec.mesh_path = bracket.mesh_ply;
-  spec.estimator = perception::EstimatorKind::kPpf;
-  for (const model::GraspAnnotation& g : bracket.grasps) {
-    spec.grasp_approaches_P.push_back(g.X_P_tcp.linear().col(2).normalized());
-  }
-  auto loaded = library.Load(spec);
+  auto loaded =
+      library.Load(perception_bench::BracketSpec(bracket, perception::EstimatorKind::kPpf));
   if (!loaded.ok()) return loaded.status();
   return loaded->model;
-}
-
-perception::DetectRequest DetectRequestFor(const BenchScene& s) {
-  perception::DetectRequest r;
-  r.image = s.image;
-  r.intrinsics = s.intrinsics;
-  r.X_BC = s.X_BC;
-  r.depth_min = s.depth_min;
-  r.depth_max = s.depth_max;
-  r.part_types = {"bracket"};
-  r.bin = s.bin_prior;
-  r.refine_bin = true;
-  r.include_rejected = true;  // rejected instances are the targets' neighbours
-  return r;
 }
 
 // What PlanGrasps gets from DetectParts (the gRPC adapters' conversion, in process).
@@ -227,7 +208,7 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   row.index = index;
   CELL_ASSIGN_OR_RETURN(BenchScene scene, source_->Make(index));
   row.seed = scene.seed;
-  const perception::DetectRequest request = DetectRequestFor(scene);
+  const perception::DetectRequest request = perception_bench::DetectRequestFor(scene);
   auto t0 = Clock::now();
   CELL_ASSIGN_OR_RETURN(perception::DetectResult detected, detector_->Detect(request));
   row.detect_ms = MsSince(t0);

@@ -25,6 +25,7 @@
 #include "services/perception/core/overlay.h"
 #include "services/perception/core/part_model.h"
 #include "services/perception/core/segmenter.h"
+#include "tools/cell-bench/perception_requests.h"
 #include "tools/cell-bench/perception_scenes.h"
 #include "tools/cell-bench/perception_score.h"
 #include "tools/cell-bench/suite.h"
@@ -63,21 +64,6 @@ const char* OutcomeName(perception::Outcome o) {
   return "?";
 }
 
-perception::DetectRequest MakeRequest(const BenchScene& s, perception::EstimatorKind kind) {
-  perception::DetectRequest r;
-  r.image = s.image;
-  r.intrinsics = s.intrinsics;
-  r.X_BC = s.X_BC;
-  r.depth_min = s.depth_min;
-  r.depth_max = s.depth_max;
-  r.part_types = {"bracket"};
-  r.bin = s.bin_prior;
-  r.refine_bin = true;
-  r.estimator = kind;
-  r.include_rejected = true;  // scored separately (recall_with_rejected) and drawn grey
-  return r;
-}
-
 absl::StatusOr<std::shared_ptr<const perception::PartModel>> LoadBracket(
     perception::ModelLibrary& library, const std::string& root, perception::EstimatorKind kind,
     Report& report) {
@@ -85,15 +71,7 @@ absl::StatusOr<std::shared_ptr<const perception::PartModel>> LoadBracket(
   if (!parts.ok()) return parts.status();
   const model::PartType* bracket = parts->Find("bracket");
   if (bracket == nullptr) return absl::NotFoundError("no part 'bracket' in sim/assets/parts");
-  perception::PartModelSpec spec;
-  spec.part_type = "bracket";
-  spec.mesh_path = root + "/sim/assets/parts/bracket/mesh.ply";
-  spec.estimator = kind;
-  // A grasp's approach is the z axis of its TCP frame, expressed in P.
-  for (const model::GraspAnnotation& g : bracket->grasps) {
-    spec.grasp_approaches_P.push_back(g.X_P_tcp.linear().col(2).normalized());
-  }
-  auto loaded = library.Load(spec);
+  auto loaded = library.Load(BracketSpec(*bracket, kind));
   if (!loaded.ok()) return loaded.status();
   report.Set("model_cache_hit", loaded->cache_hit);
   report.Set("model_build_s", loaded->build_time_s);
@@ -183,7 +161,7 @@ int RunPerception(const PerceptionOptions& o, const CommonOptions& c, Report& re
                    std::string(scene.status().message()).c_str());
       return 1;
     }
-    const perception::DetectRequest request = MakeRequest(*scene, kind);
+    const perception::DetectRequest request = DetectRequestFor(*scene, kind);
     if (i == 0) (void)detector.Detect(request);  // warm-up: caches, first-touch allocations
     const auto t0 = Clock::now();
     absl::StatusOr<perception::DetectResult> result = detector.Detect(request);
