@@ -57,36 +57,24 @@ MotionReachability::MotionReachability(const motion::MotionPlanner& planner,
   scene_.gripper_width = options_.open_width;
 }
 
-motion::JointStateIn MotionReachability::SeedFrom(const std::vector<double>& positions) const {
-  motion::JointStateIn seed = start_;
-  seed.velocity.clear();
-  for (size_t g = 0; g < group_joints_.size() && g < positions.size(); ++g) {
-    const auto it = std::find(seed.name.begin(), seed.name.end(), group_joints_[g]);
-    if (it == seed.name.end()) {
-      seed.name.push_back(group_joints_[g]);
-      seed.position.push_back(positions[g]);
-    } else {
-      seed.position[static_cast<size_t>(it - seed.name.begin())] = positions[g];
-    }
-  }
-  return seed;
-}
-
 absl::StatusOr<std::vector<MotionReachability::Solved>> MotionReachability::SolveGroup(
     const std::vector<int>& members, const std::vector<Query>& queries,
-    const motion::JointStateIn& seed, bool seeded, uint32_t ignore_label, uint32_t max_solutions) {
+    const std::vector<std::vector<double>>& seeds, uint32_t ignore_label, uint32_t max_solutions) {
   motion::ComputeIkRequest request;
   request.group = options_.group;
-  request.seed = seed;
+  request.seed = start_;
+  request.seed.velocity.clear();
   // From a seed the first attempt starts at it; ComputeIk's 0 means "configured", so a seeded
   // group asks for one restart and keeps only answers near the seed (below).
+  const bool seeded = !seeds.empty() && !seeds.front().empty();
   request.restarts = seeded ? 1 : options_.restarts;
   request.max_solutions = max_solutions;
   request.scene = scene_;
   if (ignore_label != 0) request.scene->occupancy.ignore_labels = {ignore_label};
-  for (int m : members) {
+  for (size_t k = 0; k < members.size(); ++k) {
     motion::IkTargetIn target;
-    target.X_base_tip = queries[static_cast<size_t>(m)].X_B_T;
+    target.X_base_tip = queries[static_cast<size_t>(members[k])].X_B_T;
+    if (k < seeds.size()) target.seed_positions = seeds[k];
     request.targets.push_back(target);
   }
   absl::StatusOr<motion::ComputeIkResult> result = planner_.ComputeIk(request);
@@ -96,7 +84,6 @@ absl::StatusOr<std::vector<MotionReachability::Solved>> MotionReachability::Solv
         absl::StrCat("ComputeIk (group \"", options_.group, "\"): ", result.status().message()));
   }
   stats_.ik_seconds += result->compute_time_s;
-  if (group_joints_.empty()) group_joints_ = result->joint_names;
   std::vector<Solved> out(members.size());
   for (size_t k = 0; k < members.size(); ++k) {
     const motion::IkResultOut& r = result->results[k];
@@ -137,48 +124,58 @@ absl::StatusOr<std::vector<grasp::Reachability::Answer>> MotionReachability::Sol
   }
   std::vector<Solved> solved(n);
   for (int w = 0; w < waves; ++w) {
-    // Groups of this wave by (parent query, label); -1 = the start state.
-    std::map<std::pair<int, uint32_t>, std::vector<int>> groups;
+    // A query whose parent has no solution is not reachable on its branch: not solved. The
+    // others are solved from their parent's nearest solution (round 0), those not reached from
+    // the parent's next solutions in the next rounds; one ComputeIk call per label and round.
+    std::vector<int> pending;
     for (size_t i = 0; i < n; ++i) {
       if (wave[i] != w) continue;
-      const int key = options_.sequential ? static_cast<int>(n + i) : parent[i];
-      groups[{key, label[i]}].push_back(static_cast<int>(i));
+      if (parent[i] < 0 || !solved[static_cast<size_t>(parent[i])].alternatives.empty()) {
+        pending.push_back(static_cast<int>(i));
+      }
     }
-    for (const auto& [key, members] : groups) {
-      bool children = false;
-      for (int m : members) children = children || has_children[static_cast<size_t>(m)];
-      const uint32_t max_solutions = children ? options_.branch_alternatives : 1;
-      const int from = parent[static_cast<size_t>(members.front())];
-      std::vector<std::vector<double>> seeds;  // the parent's solutions, nearest first
-      if (from >= 0) {
-        for (const motion::IkSolutionOut& s : solved[static_cast<size_t>(from)].alternatives) {
-          seeds.push_back(s.positions);
-        }
+    for (size_t round = 0; !pending.empty(); ++round) {
+      std::map<std::pair<uint32_t, int>, std::vector<int>> groups;
+      for (int i : pending) {
+        const int key = options_.sequential ? i : -1;
+        groups[{label[static_cast<size_t>(i)], key}].push_back(i);
       }
-      // From each of the parent's solutions in turn until every member is reached from it; the
-      // parent keeps that solution. Without a parent solution: from the start.
-      int best_reached = -1;
-      size_t best_seed = 0;
-      std::vector<Solved> best;
-      for (size_t k = 0; k < std::max<size_t>(1, seeds.size()); ++k) {
-        const bool seeded = k < seeds.size();
+      std::vector<int> again;
+      for (const auto& [key, members] : groups) {
+        bool children = false;
+        std::vector<std::vector<double>> seeds;
+        for (int m : members) {
+          children = children || has_children[static_cast<size_t>(m)];
+          const int from = parent[static_cast<size_t>(m)];
+          seeds.push_back(from < 0
+                              ? std::vector<double>()
+                              : solved[static_cast<size_t>(from)].alternatives[round].positions);
+        }
+        const uint32_t max_solutions = children ? options_.branch_alternatives : 1;
         CELL_ASSIGN_OR_RETURN(std::vector<Solved> got,
-                              SolveGroup(members, queries, seeded ? SeedFrom(seeds[k]) : start_,
-                                         seeded, key.second, max_solutions));
-        int reached = 0;
-        for (const Solved& g : got) reached += !g.alternatives.empty();
-        if (reached > best_reached) {
-          best_reached = reached;
-          best_seed = k;
-          best = std::move(got);
+                              SolveGroup(members, queries, seeds, key.first, max_solutions));
+        for (size_t k = 0; k < members.size(); ++k) {
+          const size_t m = static_cast<size_t>(members[k]);
+          const int from = parent[m];
+          const bool more =
+              from >= 0 && round + 1 < solved[static_cast<size_t>(from)].alternatives.size();
+          if (got[k].alternatives.empty() && more) {
+            solved[m].in_collision = solved[m].in_collision || got[k].in_collision;
+            again.push_back(members[k]);
+            continue;
+          }
+          const bool collided = solved[m].in_collision;
+          solved[m] = std::move(got[k]);
+          solved[m].in_collision = solved[m].in_collision || collided;
+          // The parent answers with the solution its child was reached from.
+          if (from >= 0 && round > 0 && !solved[m].alternatives.empty()) {
+            std::vector<motion::IkSolutionOut>& alts =
+                solved[static_cast<size_t>(from)].alternatives;
+            std::swap(alts[0], alts[round]);
+          }
         }
-        if (reached == static_cast<int>(members.size())) break;
       }
-      for (size_t k = 0; k < members.size(); ++k) solved[static_cast<size_t>(members[k])] = best[k];
-      if (from >= 0 && best_seed > 0) {
-        std::vector<motion::IkSolutionOut>& alts = solved[static_cast<size_t>(from)].alternatives;
-        std::swap(alts[0], alts[best_seed]);
-      }
+      pending = std::move(again);
     }
   }
   std::vector<Answer> answers(n);

@@ -4,14 +4,15 @@
 // believes it, the scene cloud as occupancy) and the gripper open, as the motion service
 // would answer it over gRPC.
 //
-// Seeds: ComputeIk takes one seed per request, so the queries are solved in waves: first every
-// query solved from the start state, then the queries seeded from those (Query::seed_from),
-// and so on. Within a wave, queries with the same seed and the same target label share one
+// Seeds: the queries are solved in waves, first those from the start state, then those seeded
+// from them (Query::seed_from), each from its seed query's solution (ComputeIk's per-target
+// seed_positions), and so on. Within a wave, queries with the same target label share one
 // ComputeIk call (one scene build); ReachOptions::sequential solves one query per call instead,
 // to measure what the grouping saves. A query others are seeded from keeps up to
-// branch_alternatives solutions; its seeded queries are solved from the nearest one, and from
-// the next ones while some of them are not reached, and the query answers with the solution
-// that reached most (so grasp, pre-grasp and lift are one IK branch when one exists).
+// branch_alternatives solutions; its seeded queries are solved from the nearest one, those not
+// reached from it from the next ones in a further call, and the query answers with the
+// solution its child was reached from (so grasp, pre-grasp and lift are one IK branch when one
+// exists). A query whose seed query has no solution is not solved (not reachable).
 //
 // Target label: the query does not say which part it grasps, yet the target's own points must
 // not count as obstacles (the open fingers straddle it). A query seeded from another inherits
@@ -81,13 +82,12 @@ class MotionReachability : public grasp::Reachability {
     std::vector<motion::IkSolutionOut> alternatives;
     bool in_collision = false;
   };
-  /// One ComputeIk call for `members` from `seed`, the target's points (`ignore_label`) ignored.
+  /// One ComputeIk call for `members`, each from its own seed (`seeds`, parallel; an empty
+  /// seed: the start state), the target's points (`ignore_label`) ignored.
   absl::StatusOr<std::vector<Solved>> SolveGroup(const std::vector<int>& members,
                                                  const std::vector<Query>& queries,
-                                                 const motion::JointStateIn& seed, bool seeded,
+                                                 const std::vector<std::vector<double>>& seeds,
                                                  uint32_t ignore_label, uint32_t max_solutions);
-  /// The start state with the group's joints at `positions`.
-  motion::JointStateIn SeedFrom(const std::vector<double>& positions) const;
 
   const motion::MotionPlanner& planner_;
   motion::JointStateIn start_;
@@ -95,7 +95,6 @@ class MotionReachability : public grasp::Reachability {
   std::vector<Eigen::Vector3f> labelled_points_;  ///< cloud points with a label != 0
   std::vector<uint32_t> labelled_labels_;
   ReachOptions options_;
-  std::vector<std::string> group_joints_;  ///< from the first ComputeIk answer
   ReachStats stats_;
 };
 

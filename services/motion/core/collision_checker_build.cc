@@ -268,7 +268,10 @@ absl::StatusOr<std::unique_ptr<CollisionChecker>> CollisionChecker::Create(
       return absl::InvalidArgumentError(
           absl::StrCat("occupancy_resolution must be > 0 and finite, got ", res));
     }
-    std::set<std::array<int64_t, 3>> keys;
+    // Voxel keys sorted and made unique (a vector sorts a 20k-point cloud several times faster
+    // than a std::set inserts it; reachability builds one per IK call).
+    std::vector<std::array<int64_t, 3>> keys;
+    keys.reserve(scene.occupancy_points.size());
     for (size_t i = 0; i < scene.occupancy_points.size(); ++i) {
       const Eigen::Vector3d& p = scene.occupancy_points[i];
       if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e6) {
@@ -276,10 +279,12 @@ absl::StatusOr<std::unique_ptr<CollisionChecker>> CollisionChecker::Create(
                                                        p.y(), ", ", p.z(),
                                                        ") is not finite or farther than 1e6 m"));
       }
-      keys.insert({static_cast<int64_t>(std::floor(p.x() / res)),
-                   static_cast<int64_t>(std::floor(p.y() / res)),
-                   static_cast<int64_t>(std::floor(p.z() / res))});
+      keys.push_back({static_cast<int64_t>(std::floor(p.x() / res)),
+                      static_cast<int64_t>(std::floor(p.y() / res)),
+                      static_cast<int64_t>(std::floor(p.z() / res))});
     }
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
     auto voxel = std::make_shared<const fcl::Boxd>(res, res, res);
     auto voxel_padded = std::make_shared<const fcl::Boxd>(
         res + 2 * c->padding_, res + 2 * c->padding_, res + 2 * c->padding_);

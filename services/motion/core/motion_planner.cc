@@ -298,7 +298,25 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
         return false;
       };
     }
-    auto solutions = SolveIk(k, problem.group, tip, target.X_base_tip, problem.q_start, ik);
+    Eigen::VectorXd q_seed = problem.q_start;
+    if (!target.seed_positions.empty()) {
+      if (target.seed_positions.size() != problem.group.size()) {
+        return absl::InvalidArgumentError(
+            absl::StrFormat("targets[%d].seed_positions: %d values, group \"%s\" has %d joints", t,
+                            target.seed_positions.size(), request.group, problem.group.size()));
+      }
+      for (size_t i = 0; i < problem.group.size(); ++i) {
+        const double v = target.seed_positions[i];
+        const int qi = problem.group[i];
+        if (!std::isfinite(v) || v < k.lower()[qi] - 1e-9 || v > k.upper()[qi] + 1e-9) {
+          return absl::InvalidArgumentError(absl::StrFormat(
+              "targets[%d].seed_positions[%d] (%s) = %g is not finite or outside [%g, %g]", t, i,
+              problem.group_names[i], v, k.lower()[qi], k.upper()[qi]));
+        }
+        q_seed[qi] = v;
+      }
+    }
+    auto solutions = SolveIk(k, problem.group, tip, target.X_base_tip, q_seed, ik);
     for (const IkSolution& s : solutions) {
       IkSolutionOut o;
       for (int qi : problem.group) o.positions.push_back(s.q[qi]);

@@ -229,6 +229,10 @@ struct IkTargetIn {
   Eigen::Isometry3d X_base_tip = Eigen::Isometry3d::Identity();
   double position_tolerance = 0.0;
   double rotation_tolerance = 0.0;
+  /// This target's seed, the group's joints in group order (empty: the request's seed): the
+  /// search starts there and the solutions are sorted by distance from it, so a batch can
+  /// continue several IK branches at once (pre-grasp, grasp and lift of many candidates).
+  std::vector<double> seed_positions;
 };
 
 struct ComputeIkRequest {

@@ -185,6 +185,12 @@ absl::StatusOr<ComputeIkRequest> ComputeIkFromProto(const mpb::ComputeIkRequest&
     CELL_RETURN_IF_ERROR(CheckNonNegative(Sub(f, "rotation_tolerance"), t.rotation_tolerance()));
     target.position_tolerance = t.position_tolerance();
     target.rotation_tolerance = t.rotation_tolerance();
+    // Count and limits are the core's to check (it knows the group); finiteness is here.
+    for (int k = 0; k < t.seed_positions_size(); ++k) {
+      CELL_RETURN_IF_ERROR(
+          internal::CheckFinite(At(Sub(f, "seed_positions"), k), t.seed_positions(k)));
+    }
+    target.seed_positions.assign(t.seed_positions().begin(), t.seed_positions().end());
     out.targets.push_back(target);
   }
   if (request.max_solutions() > kMaxIkSolutions) {

@@ -5,6 +5,7 @@
 // loading: without a server.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -125,6 +126,60 @@ TEST_F(MotionServiceTest, ComputeIkOfTheHomeTcpPoseFindsHome) {
   EXPECT_LT((X->translation() - X_base_tcp->translation()).norm(), 1e-4);
   EXPECT_THAT(Scrape(), HasSubstr("cell_motion_outcomes_total{outcome=\"success\",request=\""
                                   "compute_ik\"}"));
+}
+
+// A target's own seed: the same pose asked twice, once from the request's seed (home) and once
+// seeded 0.3 rad away on every arm joint; each answer is sorted by distance from its own seed.
+// Bad seeds (wrong count, NaN, outside a joint limit) are refused naming the field.
+TEST_F(MotionServiceTest, ComputeIkTargetsCarryTheirOwnSeeds) {
+  const Eigen::VectorXd home = Named("home");
+  auto X_base_tcp = robot().ForwardKinematics(home, "tcp");
+  ASSERT_TRUE(X_base_tcp.ok()) << X_base_tcp.status();
+  mpb::ComputeIkRequest r;
+  r.set_group("arm");
+  *r.mutable_seed() = FullState(home);
+  ToProto(*X_base_tcp, r.add_targets()->mutable_x_base_tip());
+  mpb::IkTarget* seeded = r.add_targets();
+  ToProto(*X_base_tcp, seeded->mutable_x_base_tip());
+  auto first = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, r, Long());
+  ASSERT_TRUE(first.ok()) << first.status();
+  const auto& all = robot().actuated_joints();
+  std::vector<double> seed;
+  for (const std::string& name : first->joint_names()) {
+    const int j = static_cast<int>(std::find(all.begin(), all.end(), name) - all.begin());
+    seed.push_back(home[j] + (home[j] + 0.3 < robot().FindJoint(name)->limits.upper ? 0.3 : -0.3));
+  }
+  for (double v : seed) seeded->add_seed_positions(v);
+  auto response = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, r, Long());
+  ASSERT_TRUE(response.ok()) << response.status();
+  ASSERT_EQ(response->results_size(), 2);
+  for (int t = 0; t < 2; ++t) {
+    ASSERT_EQ(response->results(t).outcome(), mpb::PLAN_OUTCOME_SUCCESS) << t;
+    ASSERT_GE(response->results(t).solutions_size(), 1) << t;
+  }
+  const mpb::IkSolution& from_seed = response->results(1).solutions(0);
+  double d = 0;
+  for (int j = 0; j < from_seed.positions_size(); ++j) {
+    d += std::pow(from_seed.positions(j) - seed[static_cast<size_t>(j)], 2);
+  }
+  EXPECT_NEAR(from_seed.distance_from_seed(), std::sqrt(d), 1e-6);
+  EXPECT_LT(response->results(0).solutions(0).distance_from_seed(), 1e-3);
+
+  mpb::ComputeIkRequest short_seed = r;
+  short_seed.mutable_targets(1)->mutable_seed_positions()->RemoveLast();
+  auto refused = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, short_seed, Long());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].seed_positions"));
+  mpb::ComputeIkRequest nan_seed = r;
+  nan_seed.mutable_targets(1)->set_seed_positions(2, std::nan(""));
+  refused = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, nan_seed, Long());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].seed_positions[2]"));
+  mpb::ComputeIkRequest outside = r;
+  outside.mutable_targets(1)->set_seed_positions(0, 50.0);
+  refused = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, outside, Long());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].seed_positions[0]"));
 }
 
 TEST_F(MotionServiceTest, PlanToPoseAndPlanCartesianReachTheirTcpPoses) {
