@@ -40,7 +40,7 @@ weights:
   clearance: 0.15                     # fingers and palm to obstacles
   reachability: 0.15                  # manipulability at the IK solutions
   pickability: 0.20                   # perception's pickability
-max_grasps: 10
+max_grasps: 4
 min_score: 0.2
 approach_distance: 0.08               # pre-grasp to grasp, m
 lift_height: 0.12                     # lift above the grasp, m
@@ -51,10 +51,12 @@ close_speed: 0.05                     # m/s
 slip_safety_factor: 1.5               # slip torque and load below friction limits / this
 max_approach_tilt: 0.8                # rad from straight down (steeper approaches into a pile
                                       # slid off thin edges and into parts the camera hid)
+roll_steps: 24                        # turns of each model grasp about its closing axis
+roll_min_gain: 0.15                   # rad nearer vertical for a turned grasp to be tried
 max_position_stddev: 0.004            # m: a worse pose gets model-free grasps only
 max_rotation_stddev: 0.05             # rad
 manipulability_full: 0.05             # m^3 at which the reachability term is 1
-reachability_batch: 12                # candidates per ComputeIk batch, best first
+reachability_batch: 6                 # candidates per ComputeIk batch, best first
 enough_candidates: 24                 # passing candidates after which no further target is tried
 min_targets: 3                        # ... once this many target parts were tried
 

@@ -101,6 +101,10 @@ void AddPlannerOptions(common::ConfigSchema& s) {
               "the slip check's torque and load stay below the friction limits divided by this")
       .Double("max_approach_tilt", d.max_approach_tilt, 0, 3.1416,
               "largest approach tilt from straight down for bin picks, rad")
+      .Int("roll_steps", d.roll_steps, 0, 360,
+           "turns of each model grasp about its closing axis (2 pi / roll_steps apart; < 2: none)")
+      .Double("roll_min_gain", d.roll_min_gain, 0, 3.1416,
+              "a turned grasp is tried when its approach is this much nearer vertical, rad")
       .Double("max_position_stddev", d.max_position_stddev, 0, 0.1,
               "pose uncertainty beyond which model-based grasps are POSE_UNCERTAIN, m")
       .Double("max_rotation_stddev", d.max_rotation_stddev, 0, 1,
@@ -193,6 +197,8 @@ absl::StatusOr<GraspPlannerConfig> PlannerConfigFrom(const common::Config& c) {
   d.close_speed = c.GetDouble("close_speed");
   d.slip_safety_factor = c.GetDouble("slip_safety_factor");
   d.max_approach_tilt = c.GetDouble("max_approach_tilt");
+  d.roll_steps = static_cast<int>(c.GetInt("roll_steps"));
+  d.roll_min_gain = c.GetDouble("roll_min_gain");
   d.max_position_stddev = c.GetDouble("max_position_stddev");
   d.max_rotation_stddev = c.GetDouble("max_rotation_stddev");
   d.manipulability_full = c.GetDouble("manipulability_full");

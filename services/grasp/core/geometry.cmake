@@ -8,6 +8,7 @@ cell_cc_library(NAME grasp_geometry CORE
        ${CMAKE_CURRENT_LIST_DIR}/slip.cc
        ${CMAKE_CURRENT_LIST_DIR}/sampling.cc
        ${CMAKE_CURRENT_LIST_DIR}/sampling_cache.cc
+       ${CMAKE_CURRENT_LIST_DIR}/sampling_roll.cc
        ${CMAKE_CURRENT_LIST_DIR}/sampling_scene.cc
   PUBLIC_DEPS cell::model Eigen3::Eigen absl::status absl::statusor
   DEPS absl::strings absl::str_format)

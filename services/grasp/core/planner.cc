@@ -112,6 +112,14 @@ absl::Status PrepareParts(Model& model) {
       std::vector<ModelGrasp> grasps = Analyse(model.config, part, gripper);
       CELL_ASSIGN_OR_RETURN(std::vector<ModelGrasp> sampled, Sampled(model.config, part, gripper));
       grasps.insert(grasps.end(), sampled.begin(), sampled.end());
+      std::vector<std::vector<RolledGrasp>>& rolls = part.rolls[name];
+      ContactOptions contact = model.config.model_sampling.contact;
+      contact.friction_coefficient = FrictionFor(part, gripper);
+      for (const ModelGrasp& g : grasps) {
+        rolls.push_back(RollAboutClosingAxis(*part.mesh, gripper, g, model.config.roll_steps,
+                                             contact,
+                                             model.config.model_sampling.min_antipodality));
+      }
       part.grasps[name] = std::move(grasps);
     }
     model.parts.emplace(type.name, std::move(part));
@@ -119,23 +127,40 @@ absl::Status PrepareParts(Model& model) {
   return absl::OkStatus();
 }
 
+namespace {
+
+/// The configured gripper's grasp list when the request's gripper is that one (same name and
+/// geometry), else null.
+const std::vector<ModelGrasp>* ConfiguredGrasps(const Model& model, const PreparedPart& part,
+                                                const Gripper& gripper) {
+  const auto configured = model.config.grippers.find(gripper.name);
+  if (configured == model.config.grippers.end()) return nullptr;
+  const Gripper& c = configured->second;
+  const bool same = c.width_min == gripper.width_min && c.width_max == gripper.width_max &&
+                    c.pad_length == gripper.pad_length && c.pad_width == gripper.pad_width &&
+                    c.pad_center_z == gripper.pad_center_z &&
+                    c.friction_coefficient == gripper.friction_coefficient;
+  const auto it = part.grasps.find(gripper.name);
+  return same && it != part.grasps.end() ? &it->second : nullptr;
+}
+
+}  // namespace
+
 const std::vector<ModelGrasp>& GraspsFor(const Model& model, const PreparedPart& part,
                                          const Gripper& gripper, Work& work) {
-  const auto configured = model.config.grippers.find(gripper.name);
-  if (configured != model.config.grippers.end()) {
-    const Gripper& c = configured->second;
-    const bool same = c.width_min == gripper.width_min && c.width_max == gripper.width_max &&
-                      c.pad_length == gripper.pad_length && c.pad_width == gripper.pad_width &&
-                      c.pad_center_z == gripper.pad_center_z &&
-                      c.friction_coefficient == gripper.friction_coefficient;
-    const auto it = part.grasps.find(gripper.name);
-    if (same && it != part.grasps.end()) return it->second;
-  }
+  if (const std::vector<ModelGrasp>* c = ConfiguredGrasps(model, part, gripper)) return *c;
   // A request's own gripper: the annotations analysed for it (sampling is left to the
   // configured grippers; it costs too much per request).
   auto [it, fresh] = work.own_grasps.try_emplace(part.type->name);
   if (fresh) it->second = Analyse(model.config, part, gripper);
   return it->second;
+}
+
+const std::vector<std::vector<RolledGrasp>>* RollsFor(const Model& model, const PreparedPart& part,
+                                                      const Gripper& gripper) {
+  if (ConfiguredGrasps(model, part, gripper) == nullptr) return nullptr;
+  const auto it = part.rolls.find(gripper.name);
+  return it == part.rolls.end() ? nullptr : &it->second;
 }
 
 absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in) {

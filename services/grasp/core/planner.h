@@ -72,16 +72,24 @@ struct GraspPlannerConfig {
   /// this (>= 1): oily cast surfaces, draft angles and worn pads hold less than the model.
   double slip_safety_factor = 1.5;
   double min_score = 0.2;
-  uint32_t max_grasps = 10;
+  uint32_t max_grasps = 4;
   /// Largest approach tilt from straight down for bin picks, rad.
   double max_approach_tilt = 0.8;
+  /// Each model grasp is also turned about its closing axis in steps of 2π / roll_steps (the
+  /// turns that keep the contacts are found when the part library loads); a target's grasp is
+  /// also tried turned to the step nearest straight down when that brings its approach at
+  /// least roll_min_gain closer to vertical (a part on its side is then taken from above).
+  /// roll_steps < 2: no turns.
+  int roll_steps = 24;
+  double roll_min_gain = 0.15;  ///< rad
   /// Model-based grasps need a pose better than this (perception's estimate), m and rad.
   double max_position_stddev = 0.004;
   double max_rotation_stddev = 0.05;
   /// Manipulability at which the reachability term reaches 1, m^3.
   double manipulability_full = 0.05;
-  /// Candidates checked for reachability per batch, best first.
-  int reachability_batch = 12;
+  /// Candidates checked for reachability per batch, best first; the batches stop once
+  /// max_grasps candidates are reachable.
+  int reachability_batch = 6;
   /// The search stops taking further target parts (in pickability order) once this many
   /// candidates passed the geometric checks and at least `min_targets` parts were tried.
   int enough_candidates = 24;

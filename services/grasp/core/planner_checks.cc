@@ -2,6 +2,7 @@
 // certainty, approach direction, slip torque, the open gripper at the grasp, the approach, the
 // closing sweep; then the clearance and the score without reachability (planner_internal.h).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <set>
 #include <string>
@@ -91,31 +92,71 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
 
 }  // namespace
 
+namespace {
+
+double Tilt(const Eigen::Isometry3d& X_B_T) {
+  return std::acos(std::clamp(-X_B_T.linear()(2, 2), -1.0, 1.0));
+}
+
+/// The turn of a grasp whose approach is nearest straight down at the part's pose, or null.
+const RolledGrasp* MostVertical(const std::vector<RolledGrasp>& rolls,
+                                const Eigen::Isometry3d& X_B_P, double* tilt) {
+  const RolledGrasp* best = nullptr;
+  double best_down = -2.0;
+  for (const RolledGrasp& r : rolls) {
+    const double down = -(X_B_P.linear().row(2).dot(r.X_P_T.linear().col(2)));
+    if (down > best_down) {
+      best_down = down;
+      best = &r;
+    }
+  }
+  *tilt = std::acos(std::clamp(best_down, -1.0, 1.0));
+  return best;
+}
+
+/// A key that is equal for grasp poses within ~1 mm and ~0.05 in their axes (the turns of the
+/// sampled approaches of one antipodal pair land on the same poses).
+std::array<int64_t, 9> PoseKey(const Eigen::Isometry3d& X_P_T) {
+  std::array<int64_t, 9> k{};
+  for (int i = 0; i < 3; ++i) {
+    k[i] = std::llround(X_P_T.translation()[i] * 1e3);
+    k[3 + i] = std::llround(X_P_T.linear()(i, 1) * 20.0);
+    k[6 + i] = std::llround(X_P_T.linear()(i, 2) * 20.0);
+  }
+  return k;
+}
+
+}  // namespace
+
 void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams& params,
                  const PartIn& target, const GraspWorld& world, Work& work) {
   const GraspPlannerConfig& cfg = model.config;
   const PreparedPart& part = model.parts.at(target.part_type);
   const bool uncertain = target.position_stddev > cfg.max_position_stddev ||
                          target.rotation_stddev > cfg.max_rotation_stddev;
+  const std::vector<ModelGrasp>& grasps = GraspsFor(model, part, in.gripper, work);
+  const std::vector<std::vector<RolledGrasp>>* rolls = RollsFor(model, part, in.gripper);
   // Backed-off variants ("name@6mm") are tried only while the annotation has no passing
-  // variant yet: they are the same grasp, and one of them is enough.
+  // variant yet: they are the same grasp, and one of them is enough. Turned variants
+  // ("name~r45") likewise within their family, and a turn that lands on a pose already tried
+  // is not tried again.
   std::set<std::string> passed;
-  for (const ModelGrasp& g : GraspsFor(model, part, in.gripper, work)) {
-    if (in.stop && in.stop()) return;
-    const std::string base = g.name.substr(0, g.name.find('@'));
-    if (passed.count(base) > 0) continue;
+  std::set<std::array<int64_t, 9>> turned;
+  auto try_grasp = [&](const std::string& name, const std::string& base, Source source,
+                       const Eigen::Isometry3d& X_P_T, const ContactResult& contact) {
+    if (passed.count(base) > 0) return;
     Candidate c;
     c.instance_id = target.instance_id;
     c.part_type = target.part_type;
     c.cloud_label = target.cloud_label;
-    c.source = g.source;
-    c.name = g.name;
-    c.X_B_T_grasp = target.X_B_P * g.X_P_T;
-    c.X_T_P = g.X_P_T.inverse();
-    c.grasp_width = g.contact.width;
-    c.contact = g.contact;
-    c.contact.left = ToBase(g.contact.left, target.X_B_P);
-    c.contact.right = ToBase(g.contact.right, target.X_B_P);
+    c.source = source;
+    c.name = name;
+    c.X_B_T_grasp = target.X_B_P * X_P_T;
+    c.X_T_P = X_P_T.inverse();
+    c.grasp_width = contact.width;
+    c.contact = contact;
+    c.contact.left = ToBase(contact.left, target.X_B_P);
+    c.contact.right = ToBase(contact.right, target.X_B_P);
     Complete(cfg, params, in.gripper, c);
     ++work.generated;
     ++work.by_source[c.source];
@@ -125,12 +166,28 @@ void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams
                                   "%.3f rad (limit %.3f)",
                                   target.position_stddev * 1e3, cfg.max_position_stddev * 1e3,
                                   target.rotation_stddev, cfg.max_rotation_stddev));
-      continue;
+      return;
     }
     if (Geometric(model, in, target, world, c, work)) {
       passed.insert(base);
       work.passed.push_back(std::move(c));
     }
+  };
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    if (in.stop && in.stop()) return;
+    const ModelGrasp& g = grasps[i];
+    const std::string base = g.name.substr(0, g.name.find('@'));
+    try_grasp(g.name, base, g.source, g.X_P_T, g.contact);
+    if (rolls == nullptr || i >= rolls->size()) continue;
+    double tilt = 0.0;
+    const RolledGrasp* r = MostVertical((*rolls)[i], target.X_B_P, &tilt);
+    if (r == nullptr || tilt > cfg.max_approach_tilt ||
+        tilt > Tilt(target.X_B_P * g.X_P_T) - cfg.roll_min_gain) {
+      continue;
+    }
+    if (!turned.insert(PoseKey(r->X_P_T)).second) continue;
+    const std::string suffix = absl::StrCat("~r", std::lround(r->angle * 180.0 / M_PI));
+    try_grasp(g.name + suffix, base + "~r", g.source, r->X_P_T, r->contact);
   }
 }
 

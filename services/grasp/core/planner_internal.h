@@ -16,6 +16,8 @@ struct PreparedPart {
   std::unique_ptr<MeshRaycaster> mesh;
   double friction = 0.45;
   std::map<std::string, std::vector<ModelGrasp>> grasps;  ///< by gripper name
+  /// Per gripper name, parallel to `grasps`: each grasp's valid turns about its closing axis.
+  std::map<std::string, std::vector<std::vector<RolledGrasp>>> rolls;
 };
 
 /// The request-independent state.
@@ -36,6 +38,10 @@ struct Work;
 /// type and request (kept in `work`).
 const std::vector<ModelGrasp>& GraspsFor(const Model& model, const PreparedPart& part,
                                          const Gripper& gripper, Work& work);
+/// The turns of those grasps (parallel to GraspsFor's list), or null for a request's own
+/// gripper (its grasps are not turned: that costs too much per request).
+const std::vector<std::vector<RolledGrasp>>* RollsFor(const Model& model, const PreparedPart& part,
+                                                      const Gripper& gripper);
 
 /// INVALID_ARGUMENT naming the field for a malformed request.
 absl::Status ValidateRequest(const Model& model, const PlanGraspsIn& in);

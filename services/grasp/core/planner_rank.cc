@@ -38,12 +38,10 @@ absl::Status RankWithReachability(const Model& model, const PlanGraspsIn& in,
     size_t next = 0;
     while (next < work.passed.size()) {
       if (in.stop && in.stop()) break;
-      // Enough reachable grasps, and nothing left could outscore the worst of them.
-      if (accepted.size() >= params.max_grasps) {
-        std::sort(accepted.begin(), accepted.end(), ByScore);
-        const double worst = accepted[params.max_grasps - 1].score;
-        if (work.passed[next].score + cfg.weights.reachability <= worst) break;
-      }
+      // Enough reachable grasps: the rest, in geometric-score order, come after them (only
+      // their reachability term could lift one above, and the IK is the search's dearest
+      // step).
+      if (accepted.size() >= params.max_grasps) break;
       const size_t end = std::min(work.passed.size(), next + batch);
       std::vector<Reachability::Query> queries;
       for (size_t i = next; i < end; ++i) {

@@ -84,12 +84,6 @@ bool Touches(const MeshRaycaster& part, const std::vector<model::PlacedShape>& s
   return false;
 }
 
-// The palm and the open fingers are clear of the part.
-bool GripperClear(const MeshRaycaster& part, const Gripper& g, const Eigen::Isometry3d& X_P_T) {
-  const PlacedGripper placed = PlaceGripper(g, X_P_T, g.width_max);
-  return !Touches(part, placed.palm) && !Touches(part, placed.left) && !Touches(part, placed.right);
-}
-
 struct Scored {
   ModelGrasp grasp;
   int round = 0;  // place among its pair's grasps (shuffled)
@@ -127,6 +121,12 @@ bool Duplicate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 
 }  // namespace
 
+bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& g,
+                        const Eigen::Isometry3d& X_P_T) {
+  const PlacedGripper placed = PlaceGripper(g, X_P_T, g.width_max);
+  return !Touches(part, placed.palm) && !Touches(part, placed.left) && !Touches(part, placed.right);
+}
+
 std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripper& g,
                                           const ModelSamplingOptions& o) {
   const SurfaceSampler sampler(part.mesh());
@@ -159,7 +159,7 @@ std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripp
         const double offset =
             depths == 1 ? 0.0 : kDepthSpan * g.pad_length * d / static_cast<double>(depths - 1);
         X_P_T.translation() = mid - z * (g.pad_center_z + offset);
-        if (!GripperClear(part, g, X_P_T)) continue;
+        if (!GripperClearOfPart(part, g, X_P_T)) continue;
         ContactResult contact = AnalyzeContacts(part, g, X_P_T, o.contact);
         if (contact.rejection != Rejection::kNone || contact.antipodality < o.min_antipodality) {
           continue;

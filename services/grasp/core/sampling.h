@@ -57,6 +57,33 @@ std::string ModelGraspsKey(const model::TriangleMesh& mesh, const Gripper& gripp
 std::string SerializeModelGrasps(const std::vector<ModelGrasp>& grasps);
 absl::StatusOr<std::vector<ModelGrasp>> ParseModelGrasps(const std::string& text);
 
+/// True when the palm and the fully open fingers at X_P_T are clear of the part (touching is
+/// not colliding: the shapes are shrunk by 0.2 mm).
+bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& gripper,
+                        const Eigen::Isometry3d& X_P_T);
+
+/// A model grasp turned about its closing axis: same contact points, another approach.
+struct RolledGrasp {
+  double angle = 0.0;  ///< rad, about T's y axis through the contact midpoint
+  Eigen::Isometry3d X_P_T = Eigen::Isometry3d::Identity();
+  ContactResult contact;  ///< in P
+};
+
+/// The model grasp `grasp` turned about its closing axis (T's y, through the midpoint of its
+/// contacts) by k · 2π / `steps`, k = 1 .. steps - 1: a parallel gripper keeps the same
+/// contacts when its approach rotates about the closing axis, so one antipodal pair can be
+/// approached from any side its geometry leaves free. Kept are the turns whose palm and open
+/// fingers clear the part and whose AnalyzeContacts passes with antipodality >=
+/// `min_antipodality` (the pads cover another patch at another angle). Deterministic.
+std::vector<RolledGrasp> RollAboutClosingAxis(const MeshRaycaster& part, const Gripper& gripper,
+                                              const ModelGrasp& grasp, int steps,
+                                              const ContactOptions& contact,
+                                              double min_antipodality);
+
+/// The turn about T's y axis through `pivot_T` (a point in T) by `angle`: X_P_T · that turn.
+Eigen::Isometry3d RolledPose(const Eigen::Isometry3d& X_P_T, const Eigen::Vector3d& pivot_T,
+                             double angle);
+
 struct SceneSamplingOptions {
   int samples = 200;             ///< seed points tried
   double normal_radius = 0.008;  ///< m, for normals of the region

@@ -148,6 +148,43 @@ class PlannerTest : public ::testing::Test {
     return in;
   }
 
+  /// The block standing on its -x end face at the bin's centre (P x up, the annotated top
+  /// grasps approaching horizontally), with its faces the camera sees (all but the one it
+  /// stands on) and the bin floor around it as the scene cloud.
+  PlanGraspsIn RequestOnEnd() const {
+    PlanGraspsIn in = Request(0.0, 0.0, 0.0);
+    PartIn& p = in.parts[0];
+    p.X_B_P = in.bin.X_B_bin * Eigen::Translation3d(0.0, 0.0, 0.08) *
+              Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitY());
+    in.cloud = SceneCloud();
+    const Eigen::Vector3d half(0.08, 0.025, 0.02), centre(0, 0, 0.02);
+    for (int axis = 0; axis < 3; ++axis) {
+      for (double side : {-1.0, 1.0}) {
+        if (axis == 0 && side < 0) continue;  // the face it stands on
+        const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+        for (double u = -half[a]; u <= half[a] + 1e-9; u += 0.005) {
+          for (double v = -half[b]; v <= half[b] + 1e-9; v += 0.005) {
+            Eigen::Vector3d q = centre;
+            q[axis] += side * half[axis];
+            q[a] += u;
+            q[b] += v;
+            in.cloud.points.push_back((p.X_B_P * q).cast<float>());
+            in.cloud.labels.push_back(1);
+          }
+        }
+      }
+    }
+    for (double u = -0.19; u <= 0.19; u += 0.01) {
+      for (double v = -0.29; v <= 0.29; v += 0.01) {
+        const Eigen::Vector3d q = in.bin.X_B_bin * Eigen::Vector3d(u, v, 0.0);
+        if (u > -0.05 && u < 0.01 && std::abs(v) < 0.035) continue;  // under the block
+        in.cloud.points.push_back(q.cast<float>());
+        in.cloud.labels.push_back(0);
+      }
+    }
+    return in;
+  }
+
   static const Candidate* Named(const std::vector<Candidate>& v, const std::string& name) {
     for (const Candidate& c : v) {
       if (c.name == name) return &c;
@@ -162,6 +199,7 @@ TEST_F(PlannerTest, AntipodalAboveGlancingAndCentredAboveOffCentre) {
   FakeReach reach;
   PlanGraspsIn in = Request(0.0, 0.0, 0.0);
   in.reachability = &reach;
+  in.max_grasps = 20;  // every passing grasp, to compare them
   auto out = planner_->PlanGrasps(in);
   ASSERT_TRUE(out.ok()) << out.status();
   ASSERT_TRUE(out->ok) << out->message;
@@ -195,6 +233,42 @@ TEST_F(PlannerTest, AntipodalAboveGlancingAndCentredAboveOffCentre) {
               planner_->config().approach_distance, 1e-9);
   EXPECT_NEAR((centred->X_B_T_lift.translation() - centred->X_B_T_grasp.translation()).z(),
               planner_->config().lift_height, 1e-9);
+}
+
+// A part standing on its end: every annotated grasp approaches sideways, through what the part
+// stands among, and is refused; the same grasps turned about their closing axis (same contacts)
+// come from above. Without turns (roll_steps 0) the outcome is NO_GRASP.
+TEST_F(PlannerTest, GraspsTurnedAboutTheirClosingAxisTakeAPartOnItsEndFromAbove) {
+  FakeReach reach;
+  PlanGraspsIn in = RequestOnEnd();
+  in.reachability = &reach;
+  in.max_grasps = 20;
+  auto out = planner_->PlanGrasps(in);
+  ASSERT_TRUE(out.ok()) << out.status();
+  ASSERT_TRUE(out->ok) << out->message;
+  double best_tilt = M_PI;
+  for (const Candidate& c : out->grasps) {
+    EXPECT_NE(c.name.find("~r"), std::string::npos) << c.name << " is not turned";
+    const double tilt = std::acos(std::clamp(-c.X_B_T_grasp.linear()(2, 2), -1.0, 1.0));
+    EXPECT_LE(tilt, planner_->config().max_approach_tilt) << c.name;
+    best_tilt = std::min(best_tilt, tilt);
+    // The contacts are the annotation's, at the part's pose: across the 5 cm width.
+    EXPECT_NEAR(c.grasp_width, 0.05, 2e-3) << c.name;
+  }
+  EXPECT_LT(best_tilt, 1e-6) << "no grasp turned to straight down";
+  EXPECT_GT(out->rejection_counts[Rejection::kCollisionApproach], 0u);
+
+  in.model_free_fallback = false;  // the unturned annotations alone
+  GraspPlannerConfig config = planner_->config();
+  config.roll_steps = 0;
+  auto cell = model::LoadCellDescription(Src() + "/sim/assets/cell/cell.yaml");
+  ASSERT_TRUE(cell.ok()) << cell.status();
+  auto unturned = GraspPlanner::Create(config, *cell);
+  ASSERT_TRUE(unturned.ok()) << unturned.status();
+  auto none = (*unturned)->PlanGrasps(in);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_FALSE(none->ok) << none->message;
+  EXPECT_GT(none->rejection_counts[Rejection::kCollisionApproach], 0u);
 }
 
 TEST_F(PlannerTest, FingerThroughTheBinWallIsRejectedWithThatReason) {
