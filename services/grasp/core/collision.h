@@ -70,6 +70,12 @@ class GraspWorld {
                                 const Eigen::Isometry3d& X_B_T_grasp, double open_width,
                                 const std::string& target_instance,
                                 uint32_t target_label = 0) const;
+  /// The gripper closed to `grasp_width` swept from the grasp straight to the lift pose against
+  /// everything but the target: TRANSFER_BLOCKED (detail "... on the lift"): a neighbour leaning
+  /// over the fingers, or a wall the lift would drag them along.
+  CollisionResult CheckLift(const Gripper& g, const Eigen::Isometry3d& X_B_T_grasp,
+                            const Eigen::Isometry3d& X_B_T_lift, double grasp_width,
+                            const std::string& target_instance, uint32_t target_label = 0) const;
   /// The fingers' sweep from `open_width` to `grasp_width` against everything but the target:
   /// COLLISION_CLOSING.
   CollisionResult CheckClosing(const Gripper& g, const Eigen::Isometry3d& X_B_T, double open_width,

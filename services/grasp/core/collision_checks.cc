@@ -151,17 +151,33 @@ CollisionResult GraspWorld::CheckApproach(const Gripper& g, const Eigen::Isometr
                                           const Eigen::Isometry3d& X_B_T_grasp, double open_width,
                                           const std::string& target_instance,
                                           uint32_t target_label) const {
-  const Eigen::Vector3d d = X_B_T_grasp.translation() - X_B_T_pregrasp.translation();
-  const Eigen::Quaterniond q_pre(X_B_T_pregrasp.linear()), q_grasp(X_B_T_grasp.linear());
-  const double angle = q_pre.angularDistance(q_grasp);
+  return impl_->SweptHit(g, X_B_T_pregrasp, X_B_T_grasp, open_width, target_instance, target_label,
+                         Rejection::kCollisionApproach, " on the approach");
+}
+
+CollisionResult GraspWorld::CheckLift(const Gripper& g, const Eigen::Isometry3d& X_B_T_grasp,
+                                      const Eigen::Isometry3d& X_B_T_lift, double grasp_width,
+                                      const std::string& target_instance,
+                                      uint32_t target_label) const {
+  return impl_->SweptHit(g, X_B_T_grasp, X_B_T_lift, grasp_width, target_instance, target_label,
+                         Rejection::kTransferBlocked, " on the lift");
+}
+
+CollisionResult World::SweptHit(const Gripper& g, const Eigen::Isometry3d& X_B_T_from,
+                                const Eigen::Isometry3d& X_B_T_to, double width,
+                                const std::string& target, uint32_t target_label, Rejection reason,
+                                const char* where) const {
+  const Eigen::Vector3d d = X_B_T_to.translation() - X_B_T_from.translation();
+  const Eigen::Quaterniond q_from(X_B_T_from.linear()), q_to(X_B_T_to.linear());
+  const double angle = q_from.angularDistance(q_to);
   std::vector<internal::QueryShape> shapes;
   if (angle < 1e-9) {
     // A translation: every shape sweeps to one extended shape (or samples, see Sweep).
-    const PlacedGripper placed = PlaceGripper(g, X_B_T_pregrasp, open_width);
+    const PlacedGripper placed = PlaceGripper(g, X_B_T_from, width);
     auto add = [&](const char* who, const std::vector<model::PlacedShape>& list) {
       for (const model::PlacedShape& s : list) {
         for (const model::PlacedShape& swept : internal::Sweep(s, d)) {
-          shapes.push_back(impl_->Query(who, swept));
+          shapes.push_back(Query(who, swept));
         }
       }
     };
@@ -175,15 +191,14 @@ CollisionResult GraspWorld::CheckApproach(const Gripper& g, const Eigen::Isometr
     for (int i = 0; i <= n; ++i) {
       const double s = static_cast<double>(i) / n;
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-      X.linear() = q_pre.slerp(s, q_grasp).toRotationMatrix();
-      X.translation() = X_B_T_pregrasp.translation() + s * d;
-      for (QueryShape& q : impl_->GripperShapes(g, X, open_width, false)) {
+      X.linear() = q_from.slerp(s, q_to).toRotationMatrix();
+      X.translation() = X_B_T_from.translation() + s * d;
+      for (QueryShape& q : GripperShapes(g, X, width, false)) {
         shapes.push_back(std::move(q));
       }
     }
   }
-  return AsSweep(impl_->FirstHit(shapes, target_instance, target_label),
-                 Rejection::kCollisionApproach, " on the approach");
+  return AsSweep(FirstHit(shapes, target, target_label), reason, where);
 }
 
 CollisionResult GraspWorld::CheckClosing(const Gripper& g, const Eigen::Isometry3d& X_B_T,

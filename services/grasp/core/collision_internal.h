@@ -99,6 +99,13 @@ struct World {
   /// the scene points of `target_label` when not 0) excluded.
   CollisionResult FirstHit(const std::vector<QueryShape>& shapes, const std::string& target,
                            uint32_t target_label) const;
+  /// The gripper at opening `width` swept from X_B_T_from to X_B_T_to (one extended shape per
+  /// shape for a translation, else poses along the way): the first hit as `reason`, its detail
+  /// followed by `where` (" on the approach").
+  CollisionResult SweptHit(const Gripper& g, const Eigen::Isometry3d& X_B_T_from,
+                           const Eigen::Isometry3d& X_B_T_to, double width,
+                           const std::string& target, uint32_t target_label, Rejection reason,
+                           const char* where) const;
   /// Smallest distance from `shapes` to an obstacle but the target, capped at `cap`.
   double MinDistance(const std::vector<QueryShape>& shapes, const std::string& target,
                      uint32_t target_label, double cap) const;
