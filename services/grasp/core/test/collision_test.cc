@@ -304,6 +304,38 @@ TEST_F(CollisionTest, ApproachThroughANeighbourThatTheGraspClears) {
   EXPECT_EQ(world->CheckApproach(*gripper_, turned, X, 0.08, "t0").rejection, Rejection::kNone);
 }
 
+// A neighbour lying across the target 3 cm above the top of the gripper at the grasp: the grasp
+// is free, the straight 12 cm lift drives the palm into it (TRANSFER_BLOCKED on the lift); a
+// 2 cm lift stays under it.
+TEST_F(CollisionTest, LiftIntoANeighbourAboveTheGripper) {
+  const Eigen::Isometry3d X_bin_t0 = Pose(0, 0, 0);
+  const Eigen::Isometry3d X = Annotation("boss_top_across", X_bin_t0);
+  double top = -1e9;  // highest point of the gripper at the grasp, bin frame
+  const PlacedGripper placed = PlaceGripper(*gripper_, X, 0.044);
+  for (const auto* list : {&placed.palm, &placed.left}) {
+    for (const model::PlacedShape& shape : *list) {
+      ASSERT_EQ(shape.shape.type, model::ShapeType::kBox);
+      const Eigen::Vector3d h = 0.5 * shape.shape.size;
+      for (int k = 0; k < 8; ++k) {
+        const Eigen::Vector3d corner((k & 1 ? 1 : -1) * h.x(), (k & 2 ? 1 : -1) * h.y(),
+                                     (k & 4 ? 1 : -1) * h.z());
+        top = std::max(top, (bin_.X_B_bin.inverse() * shape.X_parent_shape * corner).z());
+      }
+    }
+  }
+  auto world = World({Part("t0", X_bin_t0), Part("n1", Pose(0, 0, top + 0.03, M_PI / 2))});
+  ASSERT_EQ(world->CheckGripper(*gripper_, X, 0.056, "t0").rejection, Rejection::kNone);
+  const Eigen::Isometry3d lifted =
+      Eigen::Translation3d(bin_.X_B_bin.linear() * Eigen::Vector3d(0, 0, 0.12)) * X;
+  const CollisionResult r = world->CheckLift(*gripper_, X, lifted, 0.044, "t0");
+  EXPECT_EQ(r.rejection, Rejection::kTransferBlocked) << r.detail;
+  EXPECT_EQ(r.obstacle, "part:n1");
+  EXPECT_THAT(r.detail, EndsWith(" on the lift"));
+  const Eigen::Isometry3d nudged =
+      Eigen::Translation3d(bin_.X_B_bin.linear() * Eigen::Vector3d(0, 0, 0.02)) * X;
+  EXPECT_EQ(world->CheckLift(*gripper_, X, nudged, 0.044, "t0").rejection, Rejection::kNone);
+}
+
 // A grasp 15 mm beside the boss of n2 (a model-free grasp of something thin): 90 mm open the
 // left finger clears the boss; closing to 20 mm it sweeps through it.
 TEST_F(CollisionTest, ClosingSweepThroughANeighbour) {
