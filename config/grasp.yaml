@@ -78,9 +78,13 @@ scene_sampling:
   approach_angles: 4
   seed: 1
 
-# The gripper against the bin, the neighbours and the unexplained scene points.
+# The gripper against the bin, the neighbours and the scene points.
 world:
-  octree_resolution: 0.004            # m
+  octree_resolution: 0.005            # m; the motion service's occupancy_resolution: the same
+                                      # voxels in the base frame, so a grasp clear here is clear
+                                      # for the descend and lift PlanPick checks
+  points_as_motion_sees_them: true    # every scene point but the target's label is an obstacle
+                                      # (as in PlanPick); false: the two margins below apply
   bin_point_margin: 0.006             # m: scene points this close to the bin are the bin's
   part_point_margin: 0.004            # m: scene points this close to a part are the part's
   rim_band: 0.01                      # m: contacts this far below the rim are COLLISION_BIN_RIM

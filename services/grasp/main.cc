@@ -141,10 +141,14 @@ void AddPlannerOptions(common::ConfigSchema& s) {
   const WorldOptions& o = d.world;
   s.Double("world.octree_resolution", o.octree_resolution, 0.0005, 0.1,
            "octree leaf of the unexplained scene points, m")
-      .Double("world.bin_point_margin", o.bin_point_margin, 0, 0.1,
-              "scene points this close to the bin belong to it, m")
-      .Double("world.part_point_margin", o.part_point_margin, 0, 0.1,
-              "scene points this close to a detected part belong to it, m")
+      .Bool("world.points_as_motion_sees_them", o.points_as_motion_sees_them,
+            "every scene point but the target's label is an obstacle, as for the motion service")
+      .Double(
+          "world.bin_point_margin", o.bin_point_margin, 0, 0.1,
+          "(points_as_motion_sees_them false) scene points this close to the bin belong to it, m")
+      .Double(
+          "world.part_point_margin", o.part_point_margin, 0, 0.1,
+          "(points_as_motion_sees_them false) scene points this close to a part belong to it, m")
       .Double("world.rim_band", o.rim_band, 0, 0.1, "height of the rim band of the walls, m")
       .Double("world.clearance_full", o.clearance_full, 1e-4, 0.1,
               "clearance at which the clearance term reaches 1, m");
@@ -221,6 +225,7 @@ absl::StatusOr<GraspPlannerConfig> PlannerConfigFrom(const common::Config& c) {
   f.seed = static_cast<uint64_t>(c.GetInt("scene_sampling.seed"));
   WorldOptions& o = d.world;
   o.octree_resolution = c.GetDouble("world.octree_resolution");
+  o.points_as_motion_sees_them = c.GetBool("world.points_as_motion_sees_them");
   o.bin_point_margin = c.GetDouble("world.bin_point_margin");
   o.part_point_margin = c.GetDouble("world.part_point_margin");
   o.rim_band = c.GetDouble("world.rim_band");

@@ -17,11 +17,21 @@
 namespace cell::grasp {
 
 struct WorldOptions {
-  double octree_resolution = 0.004;  ///< m
-  /// Scene points within this distance of the bin's floor or walls belong to the bin (the bin
-  /// geometry stands for them), m.
+  /// m; the motion core's occupancy_resolution (config/motion.yaml): both grids are aligned
+  /// at the base frame's origin, so the same points make the same voxels and a gripper clear
+  /// of them here is clear for PlanPick's descend and lift.
+  double octree_resolution = 0.005;
+  /// Every scene point is an obstacle unless it carries the checked target's label, as in the
+  /// motion service's occupancy (PlanPick ignores only the picked part's labels): a grasp
+  /// passed here then also passes PlanPick's descend and lift. False: the points of detected
+  /// pickable parts, and those the margins below give to the bin or a part, are left to their
+  /// exact geometry (fewer voxels and rejections, but grasps PlanPick then refuses).
+  bool points_as_motion_sees_them = true;
+  /// (points_as_motion_sees_them false) Scene points within this distance of the bin's floor or
+  /// walls belong to the bin (the bin geometry stands for them), m.
   double bin_point_margin = 0.006;
-  /// Scene points within this distance of a detected part's surface are that part's, m
+  /// (points_as_motion_sees_them false) Scene points within this distance of a detected part's
+  /// surface are that part's, m
   /// (labels first; this catches unlabelled points on a part). Points with a label of no known
   /// instance are scene obstacles.
   double part_point_margin = 0.004;

@@ -129,6 +129,23 @@ std::vector<model::PlacedShape> Primitives(const model::PartType& type) {
   return out;
 }
 
+// A scene point the bin's walls and floor or a detected part's primitives account for.
+bool Explained(const World& w, const std::vector<Eigen::AlignedBox3d>& bin_solid,
+               const std::vector<std::vector<model::PlacedShape>>& part_shapes_B,
+               const Eigen::Vector3d& p_B, const Eigen::Vector3d& p_bin,
+               const WorldOptions& options) {
+  for (const Eigen::AlignedBox3d& b : bin_solid) {
+    if (b.exteriorDistance(p_bin) <= options.bin_point_margin) return true;
+  }
+  for (size_t k = 0; k < w.parts.size(); ++k) {
+    if (w.parts[k].box_bin.exteriorDistance(p_bin) > options.part_point_margin) continue;
+    for (const model::PlacedShape& s : part_shapes_B[k]) {
+      if (internal::PointDistance(s, p_B) <= options.part_point_margin) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 GraspWorld::GraspWorld() : impl_(std::make_unique<Impl>()) {}
@@ -201,21 +218,12 @@ absl::StatusOr<std::unique_ptr<GraspWorld>> GraspWorld::Create(const Bin& bin,
   std::map<std::tuple<uint32_t, int, int, int>, Chunk> chunks;
   for (size_t i = 0; i < cloud.points.size(); ++i) {
     const uint32_t label = cloud.labels.empty() ? 0 : cloud.labels[i];
-    if (known_labels.count(label)) continue;
+    const bool all = options.points_as_motion_sees_them;
+    if (!all && known_labels.count(label)) continue;
     const Eigen::Vector3d p_B = cloud.points[i].cast<double>();
     if (!p_B.allFinite()) continue;
     const Eigen::Vector3d p_bin = w.X_bin_B * p_B;
-    bool explained = false;
-    for (const Eigen::AlignedBox3d& b : bin_solid) {
-      if (b.exteriorDistance(p_bin) <= options.bin_point_margin) explained = true;
-    }
-    for (size_t k = 0; k < w.parts.size() && !explained; ++k) {
-      if (w.parts[k].box_bin.exteriorDistance(p_bin) > options.part_point_margin) continue;
-      for (const model::PlacedShape& s : part_shapes_B[k]) {
-        if (internal::PointDistance(s, p_B) <= options.part_point_margin) explained = true;
-      }
-    }
-    if (explained) continue;
+    if (!all && Explained(w, bin_solid, part_shapes_B, p_B, p_bin, options)) continue;
     octomap::OcTreeKey key;
     if (!keyer.coordToKeyChecked(octomap::point3d(p_B.x(), p_B.y(), p_B.z()), key)) continue;
     const Eigen::Vector3i cell = (p_bin / kChunk).array().floor().cast<int>();

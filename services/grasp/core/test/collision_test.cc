@@ -232,6 +232,17 @@ TEST_F(CollisionTest, ScenePointsUnderAFingerUnlessAnInstanceOrTheTargetLabelExp
   EXPECT_THAT(r.detail, MatchesRegex("left finger [0-9.]+ mm into unexplained scene points"));
 
   cloud.labels.assign(cloud.points.size(), 5);  // the points are instance "far"'s
+  // As the motion service sees them (the default): obstacles unless the check's target label
+  // is theirs, wherever the instance's primitives are.
+  auto as_motion = World(parts, cloud);
+  EXPECT_EQ(as_motion->scene_obstacle_points(), cloud.points.size());
+  const CollisionResult m = as_motion->CheckGripper(*gripper_, X, 0.06, "");
+  EXPECT_EQ(m.rejection, Rejection::kCollisionScene) << m.detail;
+  EXPECT_EQ(m.obstacle, "scene:5");
+  EXPECT_EQ(as_motion->CheckGripper(*gripper_, X, 0.06, "far", 5).rejection, Rejection::kNone);
+
+  // Left to the instances' geometry: a pickable instance's labelled points are its primitives.
+  options_.points_as_motion_sees_them = false;
   auto labelled = World(parts, cloud);
   EXPECT_EQ(labelled->scene_obstacle_points(), 0u);
   EXPECT_EQ(labelled->CheckGripper(*gripper_, X, 0.06, "").rejection, Rejection::kNone);
@@ -253,6 +264,7 @@ TEST_F(CollisionTest, ScenePointsUnderAFingerUnlessAnInstanceOrTheTargetLabelExp
 }
 
 TEST_F(CollisionTest, PointsOnTheBinAndOnDetectedPartsAreExplained) {
+  options_.points_as_motion_sees_them = false;
   const Eigen::Isometry3d X_bin_P = Pose(0.05, 0.1, 0, 0.3);
   const std::vector<PartIn> parts = {Part("p", X_bin_P)};
   SceneCloud cloud;
@@ -282,6 +294,9 @@ TEST_F(CollisionTest, PointsOnTheBinAndOnDetectedPartsAreExplained) {
   for (int i = 0; i < 30; ++i) add({-0.1 + 0.01 * u(rng), -0.1 + 0.01 * u(rng), 0.05});  // clutter
   auto world = World(parts, cloud);
   EXPECT_EQ(world->scene_obstacle_points(), cloud.points.size() - explained);
+  // As the motion service sees them, every point is an obstacle.
+  options_.points_as_motion_sees_them = true;
+  EXPECT_EQ(World(parts, cloud)->scene_obstacle_points(), cloud.points.size());
 }
 
 TEST_F(CollisionTest, ApproachThroughANeighbourThatTheGraspClears) {
