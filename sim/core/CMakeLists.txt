@@ -13,8 +13,10 @@ cell_cc_library(NAME sim_core CORE
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME sim_core_test
     SRCS test/trajectory_test.cc test/safety_test.cc test/machine_test.cc test/thermal_test.cc
+         test/controller_test.cc
     DEPS cell::sim_core)
   cell_cc_test(NAME robot_sim_test LABELS unit
-    SRCS test/robot_sim_test.cc test/scripted_pick_test.cc test/sim_test_util.cc
+    SRCS test/robot_sim_test.cc test/scripted_pick_test.cc test/held_payload_test.cc
+         test/sim_test_util.cc
     DEPS cell::sim_core)
 endif()

@@ -49,6 +49,7 @@ JointController::JointController(const model::RobotModel& robot, const Controlle
     effort_[i] = j->limits.effort;
   }
   for (const model::Link& link : robot.links()) {
+    if (link.name == "tcp") tcp_link_ = static_cast<int>(movers_.size());
     std::vector<int> joints;
     for (int i = 0; i < n; ++i) {
       for (const std::string& l : subtrees_[i]) {
@@ -64,46 +65,73 @@ JointController::JointController(const model::RobotModel& robot, const Controlle
   inertia_ = EffectiveInertia(q_home);
 }
 
+struct JointController::JointFrames {
+  std::vector<Eigen::Vector3d> axis, origin;
+  std::vector<bool> prismatic;
+};
+
+struct JointController::Body {
+  double mass = 0.0;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();  ///< com, root frame
+  Eigen::Matrix3d I = Eigen::Matrix3d::Zero();  ///< about the com, root axes
+  const std::vector<int>* movers = nullptr;
+};
+
+void JointController::AddBody(const Body& body, const JointFrames& f, const Eigen::Vector3d& g_root,
+                              Eigen::MatrixXd* M, Eigen::VectorXd* gravity) const {
+  const std::vector<int>& movers = *body.movers;
+  // Jacobian columns of the body's com (linear) and rotation (angular) per moving joint.
+  std::vector<Eigen::Vector3d> lin, ang;
+  for (int i : movers) {
+    lin.push_back(f.prismatic[i] ? f.axis[i]
+                                 : Eigen::Vector3d(f.axis[i].cross(body.c - f.origin[i])));
+    ang.push_back(f.prismatic[i] ? Eigen::Vector3d::Zero() : f.axis[i]);
+    if (gravity != nullptr) (*gravity)[i] -= lin.back().dot(body.mass * g_root);
+  }
+  if (M == nullptr) return;
+  for (size_t a = 0; a < movers.size(); ++a) {
+    for (size_t b = 0; b < movers.size(); ++b) {
+      (*M)(movers[a], movers[b]) += body.mass * lin[a].dot(lin[b]) + ang[a].dot(body.I * ang[b]);
+    }
+  }
+}
+
 void JointController::Compute(const Eigen::VectorXd& q, const Eigen::Isometry3d& X_W_base,
                               Eigen::MatrixXd* M, Eigen::VectorXd* gravity) const {
   const int n = static_cast<int>(robot_.actuated_joints().size());
   const auto poses = robot_.LinkPoses(q);
   const Eigen::Vector3d g_root = X_W_base.linear().transpose() * Eigen::Vector3d(0, 0, -9.81);
-  std::vector<Eigen::Vector3d> axis(n), origin(n);
-  std::vector<bool> prismatic(n);
+  JointFrames frames{std::vector<Eigen::Vector3d>(n), std::vector<Eigen::Vector3d>(n),
+                     std::vector<bool>(n)};
   for (int i = 0; i < n; ++i) {
     const model::Joint* j = robot_.FindJoint(robot_.actuated_joints()[i]);
-    JointFrame(robot_, j->name, poses, &axis[i], &origin[i]);
-    prismatic[i] = j->type == model::JointType::kPrismatic;
+    JointFrame(robot_, j->name, poses, &frames.axis[i], &frames.origin[i]);
+    frames.prismatic[i] = j->type == model::JointType::kPrismatic;
   }
   if (M != nullptr) M->setZero(n, n);
   if (gravity != nullptr) gravity->setZero(n);
+  auto add = [&](double mass, const Eigen::Isometry3d& X_root_frame, const Eigen::Vector3d& p_com,
+                 const Eigen::Matrix3d& inertia_com, const std::vector<int>& movers) {
+    const Eigen::Matrix3d& R = X_root_frame.linear();
+    AddBody({mass, X_root_frame * p_com, R * inertia_com * R.transpose(), &movers}, frames, g_root,
+            M, gravity);
+  };
   const auto& links = robot_.links();
   for (size_t k = 0; k < links.size(); ++k) {
     const model::Link& link = links[k];
     if (link.mass <= 0 || movers_[k].empty()) continue;
-    const Eigen::Isometry3d& X = poses.at(link.name);
-    const Eigen::Vector3d c = X * link.p_link_com;
-    const Eigen::Matrix3d I_W = X.linear() * link.inertia_com * X.linear().transpose();
-    // Jacobian columns of this link's COM (linear) and rotation (angular) per moving joint.
-    std::vector<Eigen::Vector3d> lin, ang;
-    for (int i : movers_[k]) {
-      lin.push_back(prismatic[i] ? axis[i] : Eigen::Vector3d(axis[i].cross(c - origin[i])));
-      ang.push_back(prismatic[i] ? Eigen::Vector3d::Zero() : axis[i]);
-      if (gravity != nullptr) (*gravity)[i] -= lin.back().dot(link.mass * g_root);
-    }
-    if (M == nullptr) continue;
-    for (size_t a = 0; a < movers_[k].size(); ++a) {
-      for (size_t b = 0; b < movers_[k].size(); ++b) {
-        (*M)(movers_[k][a], movers_[k][b]) +=
-            link.mass * lin[a].dot(lin[b]) + ang[a].dot(I_W * ang[b]);
-      }
-    }
+    add(link.mass, poses.at(link.name), link.p_link_com, link.inertia_com, movers_[k]);
+  }
+  // The payload: one more body, rigid on the tcp frame (the jaws hold it there).
+  if (payload_.has_value() && payload_->mass > 0) {
+    const std::string& tcp = links[static_cast<size_t>(tcp_link_)].name;
+    add(payload_->mass, poses.at(tcp), payload_->p_tcp_com, payload_->inertia_com,
+        movers_[static_cast<size_t>(tcp_link_)]);
   }
   if (M != nullptr) {
     for (int i = 0; i < n; ++i) {
       const model::Joint* j = robot_.FindJoint(robot_.actuated_joints()[i]);
-      if (!prismatic[i]) (*M)(i, i) += j->armature;  // the drive's reflected rotor inertia
+      if (!frames.prismatic[i]) (*M)(i, i) += j->armature;  // the drive's reflected rotor inertia
       (*M)(i, i) = std::max((*M)(i, i), gains_.min_inertia);
     }
   }
@@ -113,6 +141,13 @@ Eigen::MatrixXd JointController::MassMatrix(const Eigen::VectorXd& q) const {
   Eigen::MatrixXd M;
   Compute(q, Eigen::Isometry3d::Identity(), &M, nullptr);
   return M;
+}
+
+Eigen::VectorXd JointController::GravityTorque(const Eigen::VectorXd& q,
+                                               const Eigen::Isometry3d& X_W_base) const {
+  Eigen::VectorXd g;
+  Compute(q, X_W_base, nullptr, &g);
+  return g;
 }
 
 Eigen::VectorXd JointController::EffectiveInertia(const Eigen::VectorXd& q) const {
@@ -165,6 +200,11 @@ Eigen::VectorXd JointController::PlantTorques(const Eigen::VectorXd& qd,
 
 void JointController::SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model) {
   dynamics_ = std::move(model);
+}
+
+void JointController::SetPayload(std::optional<Payload> payload) {
+  CELL_DEMAND(!payload.has_value() || tcp_link_ >= 0);
+  payload_ = std::move(payload);
 }
 
 }  // namespace cell::sim

@@ -47,6 +47,10 @@ namespace cell::sim {
 class PhysicsWorld;
 struct PartBody;
 
+/// The payload of a part of the library held at X_tcp_part (the part frame in the tcp frame):
+/// its mass, its centre of mass and inertia carried into the tcp frame.
+Payload PartPayload(const model::PartType& part, const Eigen::Isometry3d& X_tcp_part);
+
 /// Returns true when the caller gives up (deadline passed, call cancelled).
 using StopPredicate = std::function<bool()>;
 
@@ -116,6 +120,23 @@ class RobotSim {
   /// Installs the identified friction model (one per actuated joint, RobotModel order), or
   /// clears it. INVALID_ARGUMENT for a wrong count or non-finite values.
   absl::Status SetDynamicsModel(std::optional<std::vector<JointFrictionModel>> model);
+
+  /// The robot's rated payload, kg. Neither the URDF nor limits.yaml carries a rating (and the
+  /// limits loader refuses keys it does not know), so it is the simulator's: the URDF's drives
+  /// are sized for the 2.3 kg bracket at full reach with a margin.
+  static constexpr double kRatedPayload = 5.0;
+  /// Largest distance of a declared payload's centre of mass from the tcp, m.
+  static constexpr double kMaxPayloadComDistance = 0.5;
+
+  /// Declares what the tool holds (mass, centre of mass in the tcp frame, inertia about it), or
+  /// that it holds nothing (nullopt): the controller's model, like a real robot's payload
+  /// setting (UR set_payload). Applied from the next control step; allowed at any time, during
+  /// a trajectory or a safety stop too, since it moves nothing. Reset() clears it.
+  /// INVALID_ARGUMENT naming the field and value: mass non-finite, negative or above
+  /// kRatedPayload; p_tcp_com non-finite or farther than kMaxPayloadComDistance from the tcp;
+  /// inertia_com non-finite, not symmetric or with a negative principal moment. Nothing
+  /// changes when it is refused.
+  absl::Status SetPayload(std::optional<Payload> payload);
 
   // --- SimControl ----------------------------------------------------------------------------
   /// New episode: seed, randomization, bin contents, start station. Fills and settles the bin.

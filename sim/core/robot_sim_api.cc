@@ -50,6 +50,7 @@ RobotSnapshot RobotSim::Snapshot() const {
   s.moving = trajectory_ != nullptr || s.walking;
   if (trajectory_ != nullptr) s.trajectory_id = trajectory_->id;
   s.dynamics_model = controller_->has_dynamics_model();
+  s.payload = controller_->payload();
   return s;
 }
 

@@ -1,13 +1,86 @@
-// RobotSim: walking, camera, machine IO, safety, heartbeat, dynamics model and faults.
+// RobotSim: walking, camera, machine IO, safety, heartbeat, dynamics model, payload and faults.
 #include <cmath>
 
+#include "Eigen/Eigenvalues"
+
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "services/common/core/status_macros.h"
 #include "sim/core/physics/world.h"
 #include "sim/core/robot_sim.h"
 #include "sim/core/robot_sim_internal.h"
 
 namespace cell::sim {
+namespace {
+
+std::string Vec(const Eigen::Vector3d& v) {
+  return absl::StrFormat("(%g, %g, %g)", v.x(), v.y(), v.z());
+}
+
+absl::Status ValidatePayloadMass(double mass) {
+  if (!std::isfinite(mass)) {
+    return absl::InvalidArgumentError(absl::StrCat("mass: ", mass, " kg is not finite"));
+  }
+  if (mass < 0) return absl::InvalidArgumentError(absl::StrCat("mass: ", mass, " kg is negative"));
+  if (mass > RobotSim::kRatedPayload) {
+    return absl::InvalidArgumentError(absl::StrCat("mass: ", mass,
+                                                   " kg is above the robot's rated payload of ",
+                                                   RobotSim::kRatedPayload, " kg"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidatePayloadCom(const Eigen::Vector3d& p_tcp_com) {
+  if (!p_tcp_com.allFinite()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("p_tcp_com: ", Vec(p_tcp_com), " m is not finite"));
+  }
+  if (p_tcp_com.norm() > RobotSim::kMaxPayloadComDistance) {
+    return absl::InvalidArgumentError(absl::StrCat("p_tcp_com: ", Vec(p_tcp_com), " m is ",
+                                                   p_tcp_com.norm(), " m from the tcp, more than ",
+                                                   RobotSim::kMaxPayloadComDistance, " m"));
+  }
+  return absl::OkStatus();
+}
+
+// A body's inertia about its com: symmetric and positive semi-definite (zero for a point mass).
+absl::Status ValidatePayloadInertia(const Eigen::Matrix3d& I) {
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      if (!std::isfinite(I(r, c))) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("inertia_com: element (", r, ", ", c, ") = ", I(r, c), " is not finite"));
+      }
+    }
+  }
+  // Tolerances relative to the largest element: a rotated library inertia is symmetric only
+  // to rounding.
+  const double tol = 1e-12 + 1e-9 * I.cwiseAbs().maxCoeff();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = r + 1; c < 3; ++c) {
+      if (std::abs(I(r, c) - I(c, r)) > tol) {
+        return absl::InvalidArgumentError(absl::StrCat("inertia_com: not symmetric, (", r, ", ", c,
+                                                       ") = ", I(r, c), " but (", c, ", ", r,
+                                                       ") = ", I(c, r), " kg·m²"));
+      }
+    }
+  }
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I, Eigen::EigenvaluesOnly)
+                              .eigenvalues()
+                              .minCoeff();
+  if (smallest < -tol) {
+    return absl::InvalidArgumentError(absl::StrCat("inertia_com: principal moment ", smallest,
+                                                   " kg·m² is negative (not a body's inertia)"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+Payload PartPayload(const model::PartType& part, const Eigen::Isometry3d& X_tcp_part) {
+  const Eigen::Matrix3d& R = X_tcp_part.linear();
+  return {part.mass, X_tcp_part * part.p_P_com, R * part.inertia_com * R.transpose()};
+}
 
 absl::StatusOr<WalkResult> RobotSim::Walk(const std::string& station_name, double speed_scaling,
                                           const StopPredicate& stop) {
@@ -263,6 +336,18 @@ absl::Status RobotSim::SetDynamicsModel(std::optional<std::vector<JointFrictionM
   }
   std::lock_guard<std::mutex> lock(mu_);
   controller_->SetDynamicsModel(std::move(model));
+  return absl::OkStatus();
+}
+
+absl::Status RobotSim::SetPayload(std::optional<Payload> payload) {
+  if (payload.has_value()) {
+    CELL_RETURN_IF_ERROR(ValidatePayloadMass(payload->mass));
+    CELL_RETURN_IF_ERROR(ValidatePayloadCom(payload->p_tcp_com));
+    CELL_RETURN_IF_ERROR(ValidatePayloadInertia(payload->inertia_com));
+  }
+  // Under the lock the simulation thread steps with: the next control step uses it.
+  std::lock_guard<std::mutex> lock(mu_);
+  controller_->SetPayload(std::move(payload));
   return absl::OkStatus();
 }
 

@@ -75,6 +75,7 @@ absl::Status RobotSim::ResetLocked(const ResetCommand& c) {
   world_->SetJointState(q0);
   q_hold_ = q0;
   last_tau_ = Eigen::VectorXd::Zero(q0.size());
+  controller_->SetPayload(std::nullopt);  // a new episode starts with empty jaws
   path_history_.clear();
   last_walk_end_ = -1e9;
   vibration_phase_ = std::uniform_real_distribution<double>(0, 2 * M_PI)(rng_);

@@ -11,6 +11,7 @@
 
 #include "Eigen/Core"
 #include "Eigen/Geometry"
+#include "sim/core/controller.h"
 #include "sim/core/machine.h"
 #include "sim/core/randomization.h"
 #include "sim/core/render/camera_model.h"
@@ -163,6 +164,7 @@ struct RobotSnapshot {
   bool walking = false;
   std::string trajectory_id;  ///< running trajectory, "" when none
   bool dynamics_model = false;
+  std::optional<Payload> payload;  ///< as declared by SetPayload; nullopt when none
 };
 
 enum class PartLocationKind { kBin, kGripper, kFixture, kConveyor, kDelivered, kFloor, kOther };

@@ -274,6 +274,7 @@ void RobotStateToProto(const RobotSnapshot& s, const model::RobotModel& robot,
   out->set_trajectory_id(trajectory_id);
   if (s.dynamics_model) out->set_dynamics_model_id(dynamics_model_id);
   StampToProto(s.sim_time, out->mutable_stamp());
+  if (s.payload.has_value()) out->set_payload_mass(s.payload->mass);
 }
 
 }  // namespace cell::sim

@@ -80,6 +80,7 @@ void ArmJointStateToProto(const model::RobotModel& robot, const Eigen::VectorXd&
                           const Eigen::VectorXd& temperature, double sim_time,
                           common::v1::JointState* out);
 /// `trajectory_id` and `dynamics_model_id` are the adapter's records (the snapshot has none).
+/// The payload's mass comes from the snapshot.
 void RobotStateToProto(const RobotSnapshot& snapshot, const model::RobotModel& robot,
                        const std::string& trajectory_id, const std::string& dynamics_model_id,
                        uint64_t sequence, robot::v1::RobotState* out);
@@ -106,6 +107,11 @@ void WalkResultToProto(const WalkResult& result, const std::string& message, dou
 /// request removes it. Joints without an entry keep their nominal (URDF) damping.
 absl::StatusOr<std::optional<std::vector<JointFrictionModel>>> DynamicsModelFromProto(
     const robot::v1::SetDynamicsModelRequest& request, const model::RobotModel& robot);
+/// The declared payload, or nullopt for mass 0 (no payload). INVALID_ARGUMENT for an
+/// inertia_com of other than 0 or 6 values, or p_tcp_com/inertia_com given with mass 0; the
+/// values themselves are checked by RobotSim::SetPayload.
+absl::StatusOr<std::optional<Payload>> PayloadFromProto(
+    const robot::v1::SetPayloadRequest& request);
 
 // --- Camera ---------------------------------------------------------------------------------
 

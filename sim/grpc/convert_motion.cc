@@ -1,5 +1,5 @@
-// Conversions of convert.h for trajectory execution, the gripper, walking and the dynamics
-// model.
+// Conversions of convert.h for trajectory execution, the gripper, walking, the dynamics model
+// and the payload.
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -284,6 +284,35 @@ absl::StatusOr<std::optional<std::vector<JointFrictionModel>>> DynamicsModelFrom
     out[i].coulomb = f.coulomb_size() > 0 ? f.coulomb(0) : 0.0;
   }
   return std::optional<std::vector<JointFrictionModel>>(std::move(out));
+}
+
+absl::StatusOr<std::optional<Payload>> PayloadFromProto(const rpb::SetPayloadRequest& request) {
+  if (request.inertia_com_size() != 0 && request.inertia_com_size() != 6) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("inertia_com: ", request.inertia_com_size(),
+                     " values, expected 6 (ixx, iyy, izz, ixy, ixz, iyz) or none"));
+  }
+  if (request.mass() == 0) {
+    // Clearing: a com or an inertia without mass is a mistake of the caller, not "none".
+    if (request.has_p_tcp_com() || request.inertia_com_size() != 0) {
+      return absl::InvalidArgumentError(
+          "mass: 0 kg removes the payload, but p_tcp_com or inertia_com is given");
+    }
+    return std::optional<Payload>();
+  }
+  Payload p;
+  p.mass = request.mass();
+  if (request.has_p_tcp_com()) {
+    const cpb::Vector3& c = request.p_tcp_com();
+    p.p_tcp_com = Eigen::Vector3d(c.x(), c.y(), c.z());
+  }
+  if (request.inertia_com_size() == 6) {
+    const auto& v = request.inertia_com();
+    p.inertia_com << v[0], v[3], v[4],  //
+        v[3], v[1], v[5],               //
+        v[4], v[5], v[2];
+  }
+  return std::optional<Payload>(p);
 }
 
 }  // namespace cell::sim

@@ -134,6 +134,7 @@ grpc::Status RobotService::GetRobotInfo(grpc::ServerContext*, const rpb::GetRobo
     response->set_control_period_s(1.0 / sim->options().control_rate_hz);
     response->set_watchdog_timeout_s(
         std::chrono::duration<double>(sim->options().heartbeat_timeout).count());
+    response->set_payload_max(RobotSim::kRatedPayload);
     return absl::OkStatus();
   });
 }
@@ -307,6 +308,21 @@ grpc::Status RobotService::SetDynamicsModel(grpc::ServerContext*,
     response->set_previous_model_id(snapshot.dynamics_model ? dynamics_model_id_ : "");
     dynamics_model_id_ = request->has_model() ? request->model().model_id() : "";
     response->set_model_id(dynamics_model_id_);
+    return absl::OkStatus();
+  });
+}
+
+// Unlike SetDynamicsModel, allowed while a trajectory runs: a payload is declared right after
+// the grip, and a real controller (UR set_payload) takes it at any time.
+grpc::Status RobotService::SetPayload(grpc::ServerContext*, const rpb::SetPayloadRequest* request,
+                                      rpb::SetPayloadResponse* response) {
+  return Run([&]() -> absl::Status {
+    CELL_ASSIGN_OR_RETURN(RobotSim * sim, handle_.Get());
+    CELL_ASSIGN_OR_RETURN(std::optional<Payload> payload, PayloadFromProto(*request));
+    std::lock_guard<std::mutex> lock(mu_);  // the previous payload is the one this call replaced
+    const std::optional<Payload> previous = sim->Snapshot().payload;
+    CELL_RETURN_IF_ERROR(sim->SetPayload(std::move(payload)));
+    response->set_previous_mass(previous.has_value() ? previous->mass : 0.0);
     return absl::OkStatus();
   });
 }

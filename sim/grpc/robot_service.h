@@ -116,6 +116,8 @@ class RobotService final : public robot::v1::Robot::Service {
   grpc::Status SetDynamicsModel(grpc::ServerContext* context,
                                 const robot::v1::SetDynamicsModelRequest* request,
                                 robot::v1::SetDynamicsModelResponse* response) override;
+  grpc::Status SetPayload(grpc::ServerContext* context, const robot::v1::SetPayloadRequest* request,
+                          robot::v1::SetPayloadResponse* response) override;
 
  private:
   /// Id of the trajectory running now ("" when none): the last one this adapter started, or

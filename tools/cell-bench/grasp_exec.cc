@@ -50,6 +50,27 @@ const char* GripperOutcomeName(sim::GripperOutcome o) {
   return "?";
 }
 
+// The payload ExecuteGrasp declares once the jaws hold the part, cleared when the run ends on
+// whatever path (a payload the jaws no longer hold would lift the arm in the next run).
+class DeclaredPayload {
+ public:
+  explicit DeclaredPayload(sim::RobotSim& sim) : sim_(sim) {}
+  ~DeclaredPayload() {
+    if (declared_) (void)sim_.SetPayload(std::nullopt);  // nullopt is never refused
+  }
+  DeclaredPayload(const DeclaredPayload&) = delete;
+  DeclaredPayload& operator=(const DeclaredPayload&) = delete;
+
+  absl::Status Declare(const sim::Payload& payload) {
+    declared_ = true;
+    return sim_.SetPayload(payload);
+  }
+
+ private:
+  sim::RobotSim& sim_;
+  bool declared_ = false;
+};
+
 // The part in the gripper now ("" none; the first one if several).
 std::string HeldPart(const sim::RobotSim& sim) {
   for (const sim::PartTruthValue& p : sim.Truth().parts) {
@@ -89,10 +110,9 @@ sim::JointTrajectory ToSim(const motion::Segment& s) {
 
 // Runs one trajectory to its end; "" when it succeeded, else why not.
 std::string RunTrajectory(sim::RobotSim& sim, const sim::JointTrajectory& t,
-                          const ExecOptions& options, bool loaded) {
+                          const ExecOptions& options) {
   sim::ExecutionOptions eo;
   eo.speed_scaling = options.speed_scaling;
-  if (loaded) eo.goal_tolerance = options.loaded_goal_tolerance;
   absl::StatusOr<std::string> id = sim.StartTrajectory(t, eo);
   if (!id.ok()) return absl::StrCat("refused: ", id.status().message());
   uint64_t sequence = 0;
@@ -206,6 +226,11 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
   if (robot.groups().count(options.group) == 0) {
     return absl::InvalidArgumentError(absl::StrCat("group \"", options.group, "\" unknown"));
   }
+  const model::PartType* part = sim.parts().Find(grasp.part_type);
+  if (part == nullptr) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("part_type \"", grasp.part_type, "\" is not in the simulator's part library"));
+  }
   ExecResult out;
   const sim::GroundTruth before = sim.Truth();
   out.target = NearestTruePart(before, p_B_target);
@@ -259,6 +284,7 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
 
   // Run the segments; the judge looks after the lift and after the transfer.
   bool gripped = false;  // after the grasp segment
+  DeclaredPayload payload(sim);
   for (const motion::Segment& s : plan->segments) {
     SegmentRun run;
     run.name = s.name;
@@ -283,8 +309,18 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
       run.outcome = absl::StrFormat("%s at %.1f mm", GripperOutcomeName(result->outcome),
                                     result->width * 1e3);
       gripped = s.gripper.close;
+      // A grip that holds: tell the controller what the tool now carries (the part at the
+      // candidate's X_T_P), as a robot program sets its payload after the grip.
+      if (gripped && result->object_held) {
+        if (const absl::Status st = payload.Declare(sim::PartPayload(*part, grasp.X_T_P));
+            !st.ok()) {
+          out.failure = Failure::kExecution;
+          out.failed_segment = s.name;
+          out.reason = absl::StrCat("payload after segment ", s.name, " refused: ", st.message());
+        }
+      }
     } else {
-      const std::string error = RunTrajectory(sim, ToSim(s), options, gripped);
+      const std::string error = RunTrajectory(sim, ToSim(s), options);
       run.outcome = error.empty() ? "SUCCEEDED" : error;
       if (!error.empty()) {
         out.failure = Failure::kExecution;

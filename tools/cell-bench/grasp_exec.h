@@ -10,6 +10,9 @@
 // gripper segments with RobotSim::Gripper. The simulated jaws are a force-limited position
 // servo, so a grip commands the fully closed width with the candidate's grip force (closing to
 // the contact width would press with no force); opening commands the candidate's open width.
+// A grip that holds declares the part (its library mass and com at the candidate's X_T_P) as
+// the robot's payload (RobotSim::SetPayload), so every segment, loaded or not, runs with the
+// robot's default goal tolerance; the payload is cleared when the run ends, on every path.
 // Then the arm holds the transfer pose for `hold_s`.
 // Judge (sim::RobotSim::Truth): the target is the true part nearest the detected position; the
 // grasp succeeds when that part is in the gripper after the lift, after the transfer and after
@@ -47,10 +50,6 @@ struct ExecOptions {
   double hold_s = 1.0;                 ///< sim seconds at the transfer pose
   motion::PlanningOptions planning;    ///< timeout and seed of PlanPick
   double speed_scaling = 1.0;          ///< of every trajectory, (0, 1]
-  /// Goal tolerance of the segments after the grip, rad: the simulated controller's model has no
-  /// payload, so a held 2.3 kg part leaves a steady joint error of ~0.015 rad (the robot's
-  /// default 0.01 would abort a good lift).
-  double loaded_goal_tolerance = 0.05;
   /// Jaw speed, m/s: the planner's configured close_speed (a Candidate carries none).
   double close_speed = 0.05;
 };
@@ -95,7 +94,8 @@ struct ExecResult {
 };
 
 /// Plans, runs and judges `grasp`, aiming at the part detected at p_B_target. Errors
-/// (INVALID_ARGUMENT from PlanPick's request checks, an unknown transfer pose) are returned;
+/// (INVALID_ARGUMENT from PlanPick's request checks, an unknown transfer pose, a part type
+/// missing from the simulator's library) are returned;
 /// every failure of the pick itself is an ExecResult.
 absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::MotionPlanner& planner,
                                         const grasp::Candidate& grasp,

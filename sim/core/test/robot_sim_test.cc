@@ -184,6 +184,83 @@ TEST(RobotSimTest, HeartbeatSilenceOf500msStartsTheRetreatToTheSafePose) {
   for (int i : ArmIndices(sim->robot())) EXPECT_NEAR(sim->Snapshot().q[i], safe[i], 0.02);
 }
 
+// Each invalid field is refused naming it and the value, and the declared payload stays as it
+// was; the limits themselves, a running trajectory and a safety stop are accepted; Reset
+// clears it.
+TEST(RobotSimTest, SetPayloadRefusesBadFieldsAndKeepsThePayload) {
+  auto sim = MakeSim();
+  ASSERT_TRUE(sim);
+  Payload good;
+  good.mass = 2.3;
+  good.p_tcp_com = Eigen::Vector3d(0.0, 0.01, 0.04);
+  good.inertia_com = Eigen::Vector3d(0.004, 0.009, 0.011).asDiagonal();
+  ASSERT_TRUE(sim->SetPayload(good).ok());
+  const double nan = std::nan("");
+  struct Bad {
+    Payload payload;
+    std::string fragment;
+  };
+  std::vector<Bad> cases;
+  auto with = [&](auto edit, std::string fragment) {
+    Payload p = good;
+    edit(p);
+    cases.push_back({p, std::move(fragment)});
+  };
+  with([&](Payload& p) { p.mass = nan; }, "mass: nan kg is not finite");
+  with([](Payload& p) { p.mass = HUGE_VAL; }, "mass: inf kg is not finite");
+  with([](Payload& p) { p.mass = -0.5; }, "mass: -0.5 kg is negative");
+  with([](Payload& p) { p.mass = 5.01; }, "mass: 5.01 kg is above the robot's rated payload of 5");
+  with([&](Payload& p) { p.p_tcp_com.x() = nan; }, "p_tcp_com: (nan, 0.01, 0.04) m is not finite");
+  with([](Payload& p) { p.p_tcp_com = Eigen::Vector3d(0.3, 0.4, 0.1); },
+       "p_tcp_com: (0.3, 0.4, 0.1) m is 0.509902 m from the tcp, more than 0.5 m");
+  with([&](Payload& p) { p.inertia_com(2, 0) = nan; }, "inertia_com: element (2, 0) = nan");
+  with([](Payload& p) { p.inertia_com(0, 1) = 0.001; },
+       "inertia_com: not symmetric, (0, 1) = 0.001 but (1, 0) = 0");
+  with([](Payload& p) { p.inertia_com(1, 1) = -0.002; },
+       "inertia_com: principal moment -0.002 kg·m² is negative");
+  with(
+      [](Payload& p) {  // positive diagonal, yet indefinite
+        p.inertia_com(0, 1) = p.inertia_com(1, 0) = 0.02;
+      },
+      "inertia_com: principal moment");
+  for (const Bad& bad : cases) {
+    const absl::Status st = sim->SetPayload(bad.payload);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << bad.fragment;
+    EXPECT_THAT(st.message(), HasSubstr(bad.fragment));
+    const std::optional<Payload> now = sim->Snapshot().payload;
+    ASSERT_TRUE(now.has_value()) << bad.fragment;
+    EXPECT_EQ(now->mass, good.mass) << bad.fragment;
+    EXPECT_EQ(now->p_tcp_com, good.p_tcp_com) << bad.fragment;
+    EXPECT_EQ(now->inertia_com, good.inertia_com) << bad.fragment;
+  }
+  // The limits are allowed: the rated mass, a com 0.5 m out, a point mass.
+  Payload edge;
+  edge.mass = RobotSim::kRatedPayload;
+  edge.p_tcp_com = Eigen::Vector3d(0, 0, RobotSim::kMaxPayloadComDistance);
+  EXPECT_TRUE(sim->SetPayload(edge).ok());
+  // While a trajectory runs, and during a safety stop.
+  sim->AdvanceForTest(0.2);
+  const Eigen::VectorXd q = sim->Snapshot().q;
+  auto id =
+      sim->StartTrajectory(ArmMove(sim->robot(), q, {testing::SidePose(sim->robot())}, 2.0), {});
+  ASSERT_TRUE(id.ok()) << id.status();
+  sim->AdvanceForTest(0.5);
+  ASSERT_TRUE(sim->Snapshot().moving);
+  EXPECT_TRUE(sim->SetPayload(good).ok());
+  FaultCommand estop;
+  estop.type = FaultType::kEmergencyStop;
+  ASSERT_TRUE(sim->InjectFault(estop).ok());
+  sim->AdvanceForTest(0.01);
+  ASSERT_TRUE(sim->Safety().stopped);
+  EXPECT_TRUE(sim->SetPayload(edge).ok());
+  EXPECT_EQ(sim->Snapshot().payload->mass, RobotSim::kRatedPayload);
+  EXPECT_TRUE(sim->SetPayload(std::nullopt).ok());
+  EXPECT_FALSE(sim->Snapshot().payload.has_value());
+  ASSERT_TRUE(sim->SetPayload(good).ok());
+  ASSERT_TRUE(sim->Reset({}).ok());
+  EXPECT_FALSE(sim->Snapshot().payload.has_value()) << "Reset clears the payload";
+}
+
 TEST(RobotSimTest, WarmJointsTrackWorseThanColdOnes) {
   auto run = [](double temperature) {
     auto sim = MakeSim();
