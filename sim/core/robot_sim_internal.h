@@ -33,6 +33,7 @@ struct RobotSim::GripperState {
   double ramp = 0.0;    ///< current ramped target, m
   double force_limit = 100.0;
   double stalled_for = 0.0;
+  double squeeze = 0.0;  ///< closing force while an object blocks the jaws, N
   bool holding = false;
   uint64_t generation = 0;
   GripperResult result;

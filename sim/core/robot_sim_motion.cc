@@ -211,9 +211,21 @@ void RobotSim::UpdateGripperLocked(double& finger_force) {
       force_limit = std::min(force_limit, weak);
     }
   }
-  // Force-limited position servo of the finger (N along its axis).
+  // Position servo of the finger (N along its axis), limited to the commanded force.
   const double kp = 2000.0, kd = 20.0;  // a light jaw: kd·dt/m stays well below 1
-  finger_force = std::clamp(kp * (g.ramp - p) - kd * v, -force_limit, force_limit);
+  double force = kp * (g.ramp - p) - kd * v;
+  // Gripping (the Robot API's contract: the force is the grip force when closing on an
+  // object): once an object holds the jaws more than kBlocked behind the ramp, they press with
+  // the commanded force, rising at kSqueezeRate, as an industrial gripper in grip mode does.
+  // The servo alone would press with kp times the gap to the closed width (22 N on a 22 mm
+  // part closed to 0), a grip that depends on the part's width.
+  constexpr double kBlocked = 0.001;       // m
+  constexpr double kSqueezeRate = 5000.0;  // N/s: the full 120 N within 25 ms
+  const bool blocked = g.command.action == GripperAction::kClose && p - g.ramp > kBlocked;
+  g.squeeze =
+      blocked ? std::min(force_limit, std::max(g.squeeze, -force) + kSqueezeRate * dt) : 0.0;
+  if (blocked) force = std::min(force, -g.squeeze - kd * v);
+  finger_force = std::clamp(force, -force_limit, force_limit);
   g.measured_force = std::abs(finger_force);
 
   // Contact of both jaws with the same part = held.

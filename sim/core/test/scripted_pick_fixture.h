@@ -248,6 +248,9 @@ class ScriptedPickTest : public ::testing::Test {
     Check("at grasp");
     const GripperResult closed = Grip(true);
     EXPECT_EQ(closed.outcome, GripperOutcome::kObjectGripped);
+    // The jaws press with the commanded grip force whatever the part's width (the servo alone
+    // gave kp times the gap to the closed width: 44 N on the 44 mm boss).
+    EXPECT_NEAR(closed.force, 120.0, 1.0) << "at width " << closed.width;
     if (!closed.object_held) return false;
     const GroundTruth truth = sim_->Truth();
     Hold(&bracket, Find(truth, pick.part_id)->X_tcp_part);
