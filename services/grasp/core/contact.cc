@@ -131,6 +131,17 @@ ContactResult AnalyzeContacts(const MeshRaycaster& part, const Gripper& g,
                                g.width_min, g.width_max);
     return r;
   }
+  // The jaws close together (one drive, the right finger mimics the left): contacts off their
+  // centre mean the first jaw pushes the part, or the arm, by the offset before the second
+  // one touches.
+  const double offset = 0.5 * ((X_T_P * r.left.p).y() + (X_T_P * r.right.p).y());
+  if (std::abs(offset) > o.max_centre_offset) {
+    r.rejection = Rejection::kCollisionTarget;
+    r.detail = absl::StrFormat(
+        "contacts %.1f mm off the jaws' centre (limit %.1f mm): the first jaw would push the part",
+        std::abs(offset) * 1e3, o.max_centre_offset * 1e3);
+    return r;
+  }
   if (worst > cone) {
     r.rejection = Rejection::kFrictionCone;
     r.detail = absl::StrFormat(

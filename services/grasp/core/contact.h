@@ -60,6 +60,9 @@ struct ContactOptions {
   /// Hits within this distance of a finger's stopping plane form its contact patch (the pad's
   /// compliance), m.
   double patch_tolerance = 0.001;
+  /// Largest distance of the contacts' midpoint from the jaws' centre along the closing axis,
+  /// m: the jaws close together, so the first one to touch pushes the part by the offset.
+  double max_centre_offset = 0.002;
 };
 
 /// Closes the gripper at X_P_T (TCP pose in the part frame, the mesh in P) from its full
@@ -77,7 +80,9 @@ struct ContactOptions {
 /// Outcomes: found=false, WIDTH_OUT_OF_STROKE, detail "no contact: ..." when a pad meets
 /// nothing; found=false, WIDTH_OUT_OF_STROKE, detail "... wider than the stroke ..." when a pad
 /// starts inside the part; WIDTH_OUT_OF_STROKE when the width at contact is outside
-/// [width_min, width_max]; FRICTION_CONE when a contact normal leaves the cone. Contacts in P.
+/// [width_min, width_max]; COLLISION_TARGET when the contacts' midpoint is farther than
+/// max_centre_offset from the jaws' centre along T y (the first jaw would push the part);
+/// FRICTION_CONE when a contact normal leaves the cone. Contacts in P.
 ContactResult AnalyzeContacts(const MeshRaycaster& part, const Gripper& gripper,
                               const Eigen::Isometry3d& X_P_T, const ContactOptions& options);
 

@@ -56,6 +56,7 @@ absl::StatusOr<std::vector<ModelGrasp>> Sampled(const GraspPlannerConfig& config
                                                 const PreparedPart& part, const Gripper& gripper) {
   ModelSamplingOptions options = config.model_sampling;
   options.contact.friction_coefficient = FrictionFor(part, gripper);
+  options.p_P_com = part.type->p_P_com;
   std::string path;
   if (!config.model_cache_dir.empty()) {
     path = config.model_cache_dir + "/" + ModelGraspsKey(part.mesh->mesh(), gripper, options) +

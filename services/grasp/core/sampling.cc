@@ -86,8 +86,9 @@ bool Touches(const MeshRaycaster& part, const std::vector<model::PlacedShape>& s
 
 struct Scored {
   ModelGrasp grasp;
-  int round = 0;  // place among its pair's grasps (shuffled)
-  int pair = 0;   // sampling order of its pair
+  double axis_distance = 0.0;  // centre of mass to the closing axis, m
+  int round = 0;               // place among its pair's grasps (shuffled)
+  int pair = 0;                // sampling order of its pair
 };
 
 // Ranking keys are compared to 1e-3 (finer differences are facets of the tessellation). Ties
@@ -101,6 +102,11 @@ bool Better(const Scored& a, const Scored& b) {
   if (Rank(x.antipodality) != Rank(y.antipodality)) {
     return Rank(x.antipodality) > Rank(y.antipodality);
   }
+  // The weight's lever about the closing axis in the worst orientation, in 5 mm steps: a grasp
+  // whose axis passes near the centre of mass holds a heavy part however it lies.
+  const int64_t da = std::llround(a.axis_distance / 0.005);
+  const int64_t db = std::llround(b.axis_distance / 0.005);
+  if (da != db) return da < db;
   if (Rank(x.friction_margin) != Rank(y.friction_margin)) {
     return Rank(x.friction_margin) > Rank(y.friction_margin);
   }
@@ -161,10 +167,25 @@ std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripp
         X_P_T.translation() = mid - z * (g.pad_center_z + offset);
         if (!GripperClearOfPart(part, g, X_P_T)) continue;
         ContactResult contact = AnalyzeContacts(part, g, X_P_T, o.contact);
+        // Centred on what the pads touch: the ray pair may lie across a wall of the part (a
+        // boss around its bore) while the pads close on its outside.
+        if (contact.found) {
+          const Eigen::Isometry3d X_T_P = X_P_T.inverse();
+          const double off = 0.5 * ((X_T_P * contact.left.p).y() + (X_T_P * contact.right.p).y());
+          if (std::abs(off) > 1e-5) {
+            X_P_T.translation() += off * y;
+            if (!GripperClearOfPart(part, g, X_P_T)) continue;
+            contact = AnalyzeContacts(part, g, X_P_T, o.contact);
+          }
+        }
         if (contact.rejection != Rejection::kNone || contact.antipodality < o.min_antipodality) {
           continue;
         }
-        pair.push_back({{"", Source::kModelSampled, X_P_T, std::move(contact)}, 0, s});
+        const Eigen::Vector3d r = o.p_P_com - 0.5 * (contact.left.p + contact.right.p);
+        pair.push_back({{"", Source::kModelSampled, X_P_T, std::move(contact)},
+                        (r - r.dot(y) * y).norm(),
+                        0,
+                        s});
       }
     }
     for (size_t i = 0; i < pair.size(); ++i) {

@@ -24,7 +24,9 @@ struct ModelSamplingOptions {
   /// 0.3 pad_length towards the fingertip (depth n-1), evenly.
   int depths = 2;
   double min_antipodality = 0.9;  ///< cos of the largest normal-to-axis angle kept
-  int max_grasps = 192;           ///< best kept (by antipodality, then friction margin)
+  int max_grasps = 192;  ///< best kept (antipodality, lever of the weight, friction margin)
+  /// The part's centre of mass in P: grasps whose closing axis passes nearer it are kept first.
+  Eigen::Vector3d p_P_com = Eigen::Vector3d::Zero();
   uint64_t seed = 1;
   ContactOptions contact;
 };
@@ -38,7 +40,9 @@ struct ModelSamplingOptions {
 /// when the palm and the open fingers are clear of the part and AnalyzeContacts passes with
 /// antipodality >= min_antipodality; near-duplicates (TCP within 3 mm and orientation within
 /// 0.2 rad, the 180° turn about the approach included) keep the better one; the best
-/// max_grasps by antipodality, then friction margin (both to 1e-3; ties round-robin over the
+/// max_grasps by antipodality (to 1e-3), then the distance of the centre of mass from the
+/// closing axis (to 5 mm: the weight's lever in the worst orientation), then friction margin
+/// (to 1e-3; ties round-robin over the
 /// pairs, each pair's poses in a shuffled order, so the kept grasps spread over the part and
 /// the approach directions) are returned, named "s0", "s1", ... in that order, source
 /// kModelSampled, contacts in P. Deterministic.

@@ -174,10 +174,14 @@ std::string ModelGraspsKey(const model::TriangleMesh& mesh, const Gripper& g,
                 o.contact.rays_z}) {
     h.Put<int>(v);
   }
-  for (double v : {o.min_antipodality, o.contact.friction_coefficient, o.contact.patch_tolerance}) {
+  for (double v : {o.min_antipodality, o.contact.friction_coefficient, o.contact.patch_tolerance,
+                   o.contact.max_centre_offset}) {
     h.Put<double>(v);
   }
+  for (int i = 0; i < 3; ++i) h.Put<double>(o.p_P_com[i]);
   h.Put<uint64_t>(o.seed);
+  // The ranking's version: a cache file written under another ranking is stale.
+  h.Put<int>(3);
   return absl::StrFormat("%016x", h.value());
 }
 

@@ -205,6 +205,19 @@ TEST_F(BoxContactTest, MissingThePartIsNoContact) {
   EXPECT_NEAR(shifted.width, 0.05, 1e-6);
 }
 
+// The jaws close together: 1.5 mm off the box's centre is within the 2 mm the contacts may be
+// off the jaws' centre; 10 mm is not (the first jaw would push the part 10 mm), and the detail
+// says by how much.
+TEST_F(BoxContactTest, OffCentreContactsAreRefused) {
+  const ContactResult near = Grasp({1, 0, 0}, 0.09, {0.0015, 0, 0});
+  EXPECT_EQ(near.rejection, Rejection::kNone) << near.detail;
+  const ContactResult off = Grasp({1, 0, 0}, 0.09, {0.01, 0, 0});
+  ASSERT_TRUE(off.found) << off.detail;
+  EXPECT_NEAR(off.width, 0.05, 1e-6);
+  EXPECT_EQ(off.rejection, Rejection::kCollisionTarget);
+  EXPECT_NE(off.detail.find("10.0 mm off the jaws' centre"), std::string::npos) << off.detail;
+}
+
 TEST(BracketContactTest, AnnotatedGraspsHaveTheirWidths) {
   const model::PartType& bracket = testing::Bracket();
   const MeshRaycaster part(testing::BracketMesh());

@@ -82,6 +82,34 @@ TEST(ModelSamplingTest, BoxGraspsAreAntipodalWithinTheStrokeAndDistinct) {
   EXPECT_TRUE(SampleModelGrasps(box, narrow, o).empty());
 }
 
+// On the bracket: every kept grasp is centred on what its pads touch (a ray pair across the
+// boss wall is re-centred on the boss, not kept 15 mm off its axis), and grasps whose closing
+// axis passes nearer the centre of mass come first.
+TEST(ModelSamplingTest, BracketGraspsAreCentredAndNearTheCentreOfMassFirst) {
+  const MeshRaycaster part(testing::BracketMesh());
+  const Gripper g = testing::RobotGripper();
+  ModelSamplingOptions o;
+  o.surface_samples = 400;
+  o.max_grasps = 60;
+  o.p_P_com = testing::Bracket().p_P_com;
+  o.contact.friction_coefficient = testing::Bracket().material.friction;
+  const std::vector<ModelGrasp> grasps = SampleModelGrasps(part, g, o);
+  ASSERT_GE(grasps.size(), 20u);
+  double previous = 0.0;
+  for (const ModelGrasp& m : grasps) {
+    const Eigen::Isometry3d X_T_P = m.X_P_T.inverse();
+    const double offset = 0.5 * ((X_T_P * m.contact.left.p).y() + (X_T_P * m.contact.right.p).y());
+    EXPECT_LE(std::abs(offset), o.contact.max_centre_offset) << m.name;
+    const Eigen::Vector3d y = m.X_P_T.linear().col(1);
+    const Eigen::Vector3d r = o.p_P_com - 0.5 * (m.contact.left.p + m.contact.right.p);
+    const double lever = (r - r.dot(y) * y).norm();
+    if (std::llround(m.contact.antipodality * 1000) == 1000) {
+      EXPECT_GE(std::llround(lever / 0.005), std::llround(previous / 0.005)) << m.name;
+      previous = lever;
+    }
+  }
+}
+
 TEST(ModelSamplingTest, DeterministicForASeed) {
   const MeshRaycaster box(testing::BoxMesh(kBox));
   const Gripper g = testing::RobotGripper();
