@@ -287,11 +287,15 @@ absl::StatusOr<PlanGraspsOut> GraspPlanner::PlanGrasps(const PlanGraspsIn& in) c
   work.max_rejected = in.max_rejected_reported;
   const auto t_checks = Clock::now();
   size_t considered = 0;
+  auto uncertain = [&](const PartIn& p) {
+    return p.position_stddev > m.config.max_position_stddev ||
+           p.rotation_stddev > m.config.max_rotation_stddev;
+  };
   for (const PartIn* target : targets) {
     if (in.stop && in.stop()) break;
-    const size_t before = work.passed.size();
     internal::CheckTarget(m, in, params, *target, *world, work);
-    if (in.model_free_fallback && work.passed.size() == before) {
+    // A part whose pose is uncertain has only model-free grasps.
+    if (in.model_free_fallback && uncertain(*target)) {
       internal::CheckModelFree(m, in, params, *target, *world, work);
     }
     ++considered;
@@ -299,6 +303,16 @@ absl::StatusOr<PlanGraspsOut> GraspPlanner::PlanGrasps(const PlanGraspsIn& in) c
     if (considered >= m.config.min_targets &&
         work.passed.size() >= static_cast<size_t>(m.config.enough_candidates)) {
       break;
+    }
+  }
+  // No model-based grasp on any part: the model-free ones of the parts tried (sampling the
+  // scene cloud costs more than the model grasps' checks, so only when they are all needed).
+  if (in.model_free_fallback && work.passed.empty()) {
+    for (size_t i = 0; i < considered; ++i) {
+      if (in.stop && in.stop()) break;
+      if (!uncertain(*targets[i])) {
+        internal::CheckModelFree(m, in, params, *targets[i], *world, work);
+      }
     }
   }
   out.stage_seconds["checks"] = seconds_since(t_checks);

@@ -104,6 +104,8 @@ struct PlanGraspsIn {
   Bin bin;
   uint32_t max_grasps = 0;  ///< 0: configured
   double min_score = 0.0;   ///< 0: configured
+  /// Model-free candidates for targets whose pose is uncertain, and for every target tried when
+  /// no model-based candidate of any target passes.
   bool model_free_fallback = true;
   double approach_distance = 0.0;  ///< 0: configured
   double lift_height = 0.0;        ///< 0: configured
