@@ -15,6 +15,7 @@
 #include "services/motion/core/kinematics.h"
 #include "services/motion/core/motion_planner.h"
 #include "services/motion/core/robot_collision_model.h"
+#include "services/motion/core/scene_cache.h"
 #include "services/motion/core/srdf.h"
 #include "services/motion/core/state_checker.h"
 #include "services/motion/core/time_parameterization.h"
@@ -33,6 +34,8 @@ struct MotionPlanner::Impl {
   /// Links that no joint moves (the walking base): they stand on the floor, so their contact
   /// with the cell's floor solids is allowed.
   std::vector<std::string> root_fixed_links;
+  /// The last scenes built, reused by requests with the same scene (scene_cache.h).
+  std::unique_ptr<internal::SceneCache> scene_cache = std::make_unique<internal::SceneCache>();
 };
 
 namespace internal {
@@ -49,8 +52,8 @@ struct Problem {
   Eigen::VectorXd q_start;  ///< full actuated q
   Eigen::VectorXd v_start;  ///< group velocities (zero when at rest)
   SceneGeometry scene;
-  std::unique_ptr<CollisionChecker> checker;
-  KinematicLimits limits;  ///< group, scaled
+  std::shared_ptr<const CollisionChecker> checker;  ///< shared with the scene cache
+  KinematicLimits limits;                           ///< group, scaled
   double validation_step = 0.005;
   double timeout_s = 1.0;
   uint64_t seed = 1;

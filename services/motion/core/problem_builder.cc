@@ -327,14 +327,27 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
     if (!std::isfinite(scene_in.gripper_width)) return Invalid("scene.gripper_width is not finite");
     SetGripperWidth(impl, scene_in.gripper_width, &p.q_start);
   }
-  CELL_ASSIGN_OR_RETURN(p.scene, BuildScene(impl, scene_in, &p.X_world_base));
   // The search keeps half a validation step from obstacles: between two states checked a step
   // apart no robot point comes closer to an obstacle than that, so paths found and shortcut
   // this way also hold under any denser check (the exact validation never pads).
-  p.scene.padding = std::max(p.scene.padding, 0.5 * p.validation_step);
-  auto checker = CollisionChecker::Create(*impl.collision_model, p.scene);
-  if (!checker.ok()) return Invalid(absl::StrCat("scene: ", checker.status().message()));
-  p.checker = std::move(*checker);
+  const double padding_floor = 0.5 * p.validation_step;
+  const uint64_t key = SceneDigest(scene_in, padding_floor);
+  if (std::shared_ptr<const BuiltScene> built = impl.scene_cache->Find(key)) {
+    p.scene = built->scene;
+    p.X_world_base = built->X_world_base;
+    p.checker = built->checker;
+  } else {
+    CELL_ASSIGN_OR_RETURN(p.scene, BuildScene(impl, scene_in, &p.X_world_base));
+    p.scene.padding = std::max(p.scene.padding, padding_floor);
+    auto checker = CollisionChecker::Create(*impl.collision_model, p.scene);
+    if (!checker.ok()) return Invalid(absl::StrCat("scene: ", checker.status().message()));
+    p.checker = std::move(*checker);
+    auto entry = std::make_shared<BuiltScene>();
+    entry->scene = p.scene;
+    entry->X_world_base = p.X_world_base;
+    entry->checker = p.checker;
+    impl.scene_cache->Put(key, std::move(entry));
+  }
 
   const double vs = Scaling(options.velocity_scaling);
   const double as = Scaling(options.acceleration_scaling);

@@ -182,6 +182,54 @@ TEST_F(MotionServiceTest, ComputeIkTargetsCarryTheirOwnSeeds) {
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].seed_positions[0]"));
 }
 
+// The planner reuses a scene it built for a request with the same scene (the grasp planner's
+// reachability calls): the same IK asked with a free scene, with points around the gripper,
+// with those points' label ignored, and free again, answers each scene as itself.
+TEST_F(MotionServiceTest, ComputeIkAnswersEachSceneAsItselfWhenScenesRepeat) {
+  const Eigen::VectorXd home = Named("home");
+  auto X_base_tcp = robot().ForwardKinematics(home, "tcp");
+  ASSERT_TRUE(X_base_tcp.ok()) << X_base_tcp.status();
+  mpb::ComputeIkRequest free_scene;
+  free_scene.set_group("arm");
+  *free_scene.mutable_seed() = FullState(home);
+  ToProto(*X_base_tcp, free_scene.add_targets()->mutable_x_base_tip());
+  *free_scene.mutable_scene() = BinScene();
+  mpb::ComputeIkRequest blocked = free_scene;
+  std::string xyz, labels;
+  int n = 0;
+  for (double dx = -0.07; dx <= 0.07; dx += 0.01) {
+    for (double dy = -0.07; dy <= 0.07; dy += 0.01) {
+      for (double dz = -0.07; dz <= 0.07; dz += 0.01) {
+        const Eigen::Vector3f p =
+            (X_base_tcp->translation() + Eigen::Vector3d(dx, dy, dz)).cast<float>();
+        xyz.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(float));
+        const uint32_t label = 7;
+        labels.append(reinterpret_cast<const char*>(&label), sizeof label);
+        ++n;
+      }
+    }
+  }
+  common::v1::PointCloud* cloud = blocked.mutable_scene()->mutable_occupancy()->mutable_cloud();
+  cloud->set_frame("base");
+  cloud->set_num_points(static_cast<uint32_t>(n));
+  cloud->set_xyz(xyz);
+  cloud->set_labels(labels);
+  mpb::ComputeIkRequest ignored = blocked;
+  ignored.mutable_scene()->mutable_occupancy()->add_ignore_labels(7);
+  const std::vector<std::pair<const mpb::ComputeIkRequest*, mpb::PlanOutcome>> sequence = {
+      {&free_scene, mpb::PLAN_OUTCOME_SUCCESS},
+      {&blocked, mpb::PLAN_OUTCOME_GOAL_IN_COLLISION},
+      {&ignored, mpb::PLAN_OUTCOME_SUCCESS},
+      {&blocked, mpb::PLAN_OUTCOME_GOAL_IN_COLLISION},
+      {&free_scene, mpb::PLAN_OUTCOME_SUCCESS}};
+  for (size_t i = 0; i < sequence.size(); ++i) {
+    auto response = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, *sequence[i].first, Long());
+    ASSERT_TRUE(response.ok()) << i << ": " << response.status();
+    ASSERT_EQ(response->results_size(), 1);
+    EXPECT_EQ(response->results(0).outcome(), sequence[i].second) << "request " << i;
+  }
+}
+
 TEST_F(MotionServiceTest, PlanToPoseAndPlanCartesianReachTheirTcpPoses) {
   // 5 cm above the tcp at home, then straight back down.
   auto X_home = robot().ForwardKinematics(Named("home"), "tcp");
