@@ -123,59 +123,106 @@ absl::StatusOr<std::vector<grasp::Reachability::Answer>> MotionReachability::Sol
     waves = std::max(waves, wave[i] + 1);
   }
   std::vector<Solved> solved(n);
+  // One ComputeIk call per label for `members`, each from its seed (empty: the start).
+  auto solve = [&](const std::vector<int>& members, const std::vector<std::vector<double>>& seeds,
+                   std::vector<Solved>* got) -> absl::Status {
+    std::map<std::pair<uint32_t, int>, std::vector<size_t>> groups;  // (label, key) -> indices
+    for (size_t k = 0; k < members.size(); ++k) {
+      const int key = options_.sequential ? members[k] : -1;
+      groups[{label[static_cast<size_t>(members[k])], key}].push_back(k);
+    }
+    got->assign(members.size(), Solved());
+    for (const auto& [key, idx] : groups) {
+      std::vector<int> m;
+      std::vector<std::vector<double>> sd;
+      bool children = false;
+      for (size_t k : idx) {
+        m.push_back(members[k]);
+        sd.push_back(seeds[k]);
+        children = children || has_children[static_cast<size_t>(members[k])];
+      }
+      const uint32_t max_solutions = children ? options_.branch_alternatives : 1;
+      CELL_ASSIGN_OR_RETURN(std::vector<Solved> r,
+                            SolveGroup(m, queries, sd, key.first, max_solutions));
+      for (size_t j = 0; j < idx.size(); ++j) (*got)[idx[j]] = std::move(r[j]);
+    }
+    return absl::OkStatus();
+  };
   for (int w = 0; w < waves; ++w) {
-    // A query whose parent has no solution is not reachable on its branch: not solved. The
-    // others are solved from their parent's nearest solution (round 0), those not reached from
-    // the parent's next solutions in the next rounds; one ComputeIk call per label and round.
-    std::vector<int> pending;
+    // The children of each parent (wave 0: the start's). A query whose parent has no solution
+    // is not reachable on its branch: not solved.
+    std::map<int, std::vector<int>> family;
     for (size_t i = 0; i < n; ++i) {
       if (wave[i] != w) continue;
       if (parent[i] < 0 || !solved[static_cast<size_t>(parent[i])].alternatives.empty()) {
-        pending.push_back(static_cast<int>(i));
+        family[parent[i]].push_back(static_cast<int>(i));
       }
     }
-    for (size_t round = 0; !pending.empty(); ++round) {
-      std::map<std::pair<uint32_t, int>, std::vector<int>> groups;
-      for (int i : pending) {
-        const int key = options_.sequential ? i : -1;
-        groups[{label[static_cast<size_t>(i)], key}].push_back(i);
-      }
-      std::vector<int> again;
-      for (const auto& [key, members] : groups) {
-        bool children = false;
-        std::vector<std::vector<double>> seeds;
-        for (int m : members) {
-          children = children || has_children[static_cast<size_t>(m)];
-          const int from = parent[static_cast<size_t>(m)];
+    // Round k solves every unresolved family from its parent's k-th solution (nearest first),
+    // all families in one call per label; a family keeps the round that reached most of its
+    // children (all of them resolves it), and its parent answers with that round's solution,
+    // so siblings and parent stay on one branch.
+    struct Best {
+      int reached = -1;
+      size_t round = 0;
+      std::vector<Solved> children;
+    };
+    std::map<int, Best> best;
+    for (size_t round = 0;; ++round) {
+      std::vector<int> members;
+      std::vector<std::vector<double>> seeds;
+      std::vector<int> families;
+      for (const auto& [from, children] : family) {
+        const size_t alternatives =
+            from < 0 ? 1 : solved[static_cast<size_t>(from)].alternatives.size();
+        const auto it = best.find(from);
+        const bool resolved =
+            it != best.end() && it->second.reached == static_cast<int>(children.size());
+        if (resolved || round >= alternatives) continue;
+        families.push_back(from);
+        for (int c : children) {
+          members.push_back(c);
           seeds.push_back(from < 0
                               ? std::vector<double>()
                               : solved[static_cast<size_t>(from)].alternatives[round].positions);
         }
-        const uint32_t max_solutions = children ? options_.branch_alternatives : 1;
-        CELL_ASSIGN_OR_RETURN(std::vector<Solved> got,
-                              SolveGroup(members, queries, seeds, key.first, max_solutions));
-        for (size_t k = 0; k < members.size(); ++k) {
-          const size_t m = static_cast<size_t>(members[k]);
-          const int from = parent[m];
-          const bool more =
-              from >= 0 && round + 1 < solved[static_cast<size_t>(from)].alternatives.size();
-          if (got[k].alternatives.empty() && more) {
-            solved[m].in_collision = solved[m].in_collision || got[k].in_collision;
-            again.push_back(members[k]);
-            continue;
+      }
+      if (members.empty()) break;
+      std::vector<Solved> got;
+      CELL_RETURN_IF_ERROR(solve(members, seeds, &got));
+      size_t k = 0;
+      for (int from : families) {
+        const std::vector<int>& children = family[from];
+        std::vector<Solved> mine(got.begin() + static_cast<long>(k),
+                                 got.begin() + static_cast<long>(k + children.size()));
+        k += children.size();
+        int reached = 0;
+        for (const Solved& r : mine) reached += !r.alternatives.empty();
+        Best& b = best[from];
+        if (b.children.empty()) b.children.resize(children.size());
+        for (size_t c = 0; c < children.size(); ++c) {
+          b.children[c].in_collision = b.children[c].in_collision || mine[c].in_collision;
+        }
+        if (reached > b.reached) {
+          for (size_t c = 0; c < children.size(); ++c) {
+            const bool collided = b.children[c].in_collision;
+            b.children[c] = std::move(mine[c]);
+            b.children[c].in_collision = b.children[c].in_collision || collided;
           }
-          const bool collided = solved[m].in_collision;
-          solved[m] = std::move(got[k]);
-          solved[m].in_collision = solved[m].in_collision || collided;
-          // The parent answers with the solution its child was reached from.
-          if (from >= 0 && round > 0 && !solved[m].alternatives.empty()) {
-            std::vector<motion::IkSolutionOut>& alts =
-                solved[static_cast<size_t>(from)].alternatives;
-            std::swap(alts[0], alts[round]);
-          }
+          b.reached = reached;
+          b.round = round;
         }
       }
-      pending = std::move(again);
+    }
+    for (auto& [from, b] : best) {
+      const std::vector<int>& children = family[from];
+      for (size_t c = 0; c < children.size(); ++c) {
+        solved[static_cast<size_t>(children[c])] = std::move(b.children[c]);
+      }
+      if (from >= 0 && b.round > 0) {
+        std::vector<motion::IkSolutionOut>& alts = solved[static_cast<size_t>(from)].alternatives;
+        std::swap(alts[0], alts[b.round]);
+      }
     }
   }
   std::vector<Answer> answers(n);

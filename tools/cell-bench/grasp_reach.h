@@ -9,10 +9,11 @@
 // seed_positions), and so on. Within a wave, queries with the same target label share one
 // ComputeIk call (one scene build); ReachOptions::sequential solves one query per call instead,
 // to measure what the grouping saves. A query others are seeded from keeps up to
-// branch_alternatives solutions; its seeded queries are solved from the nearest one, those not
-// reached from it from the next ones in a further call, and the query answers with the
-// solution its child was reached from (so grasp, pre-grasp and lift are one IK branch when one
-// exists). A query whose seed query has no solution is not solved (not reachable).
+// branch_alternatives solutions; its seeded queries (siblings together) are solved from the
+// nearest one, and while some of them are not reached from the next ones in further calls;
+// the siblings keep the solution that reached most of them and the query answers with it (so
+// grasp, pre-grasp and lift are one IK branch when one exists). A query whose seed query has
+// no solution is not solved (not reachable).
 //
 // Target label: the query does not say which part it grasps, yet the target's own points must
 // not count as obstacles (the open fingers straddle it). A query seeded from another inherits
