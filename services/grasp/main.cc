@@ -140,7 +140,7 @@ void AddPlannerOptions(common::ConfigSchema& s) {
       .Int("scene_sampling.seed", static_cast<int64_t>(f.seed), 0, kMaxInt, "sampling seed");
   const WorldOptions& o = d.world;
   s.Double("world.octree_resolution", o.octree_resolution, 0.0005, 0.1,
-           "octree leaf of the unexplained scene points, m")
+           "octree leaf of the scene points, m (the motion service's occupancy_resolution)")
       .Bool("world.points_as_motion_sees_them", o.points_as_motion_sees_them,
             "every scene point but the target's label is an obstacle, as for the motion service")
       .Double(

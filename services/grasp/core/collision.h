@@ -25,7 +25,9 @@ struct WorldOptions {
   /// motion service's occupancy (PlanPick ignores only the picked part's labels): a grasp
   /// passed here then also passes PlanPick's descend and lift. False: the points of detected
   /// pickable parts, and those the margins below give to the bin or a part, are left to their
-  /// exact geometry (fewer voxels and rejections, but grasps PlanPick then refuses).
+  /// exact geometry (fewer voxels and rejections, but grasps PlanPick then refuses). The
+  /// target's own points are told apart by their label only, as in PlanPick: an unlabelled
+  /// cloud makes them obstacles (perception labels its scene cloud).
   bool points_as_motion_sees_them = true;
   /// (points_as_motion_sees_them false) Scene points within this distance of the bin's floor or
   /// walls belong to the bin (the bin geometry stands for them), m.

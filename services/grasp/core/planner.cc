@@ -2,6 +2,7 @@
 // planner_checks.cc, reachability and ranking in planner_rank.cc.
 #include "services/grasp/core/planner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -307,7 +308,10 @@ absl::StatusOr<PlanGraspsOut> GraspPlanner::PlanGrasps(const PlanGraspsIn& in) c
   }
   // No model-based grasp on any part: the model-free ones of the parts tried (sampling the
   // scene cloud costs more than the model grasps' checks, so only when they are all needed).
-  if (in.model_free_fallback && work.passed.empty()) {
+  const bool model_based_passed =
+      std::any_of(work.passed.begin(), work.passed.end(),
+                  [](const Candidate& c) { return c.source != Source::kModelFree; });
+  if (in.model_free_fallback && !model_based_passed) {
     for (size_t i = 0; i < considered; ++i) {
       if (in.stop && in.stop()) break;
       if (!uncertain(*targets[i])) {

@@ -183,7 +183,10 @@ void CheckTarget(const Model& model, const PlanGraspsIn& in, const RequestParams
     if (in.stop && in.stop()) return;
     const ModelGrasp& g = grasps[i];
     const std::string base = g.name.substr(0, g.name.find('@'));
-    try_grasp(g.name, base, g.source, g.X_P_T, g.contact);
+    // (A pose a turn of an earlier grasp already tried is not tried again either.)
+    if (turned.insert(PoseKey(g.X_P_T)).second) {
+      try_grasp(g.name, base, g.source, g.X_P_T, g.contact);
+    }
     if (rolls == nullptr || i >= rolls->size()) continue;
     double tilt = 0.0;
     const RolledGrasp* r = MostVertical((*rolls)[i], target.X_B_P, &tilt);

@@ -82,9 +82,10 @@ TEST(ModelSamplingTest, BoxGraspsAreAntipodalWithinTheStrokeAndDistinct) {
   EXPECT_TRUE(SampleModelGrasps(box, narrow, o).empty());
 }
 
-// On the bracket: every kept grasp is centred on what its pads touch (a ray pair across the
-// boss wall is re-centred on the boss, not kept 15 mm off its axis), and grasps whose closing
-// axis passes nearer the centre of mass come first.
+// On the bracket: every kept grasp is centred on what its pads touch, and grasps whose closing
+// axis passes nearer the centre of mass come first. With the centre of mass put in the boss,
+// the boss grasps (44 mm across, TCP on its axis) come first: their ray pairs lie across the
+// boss wall (outside to bore, 14 mm), and only re-centring on the pads' contacts keeps them.
 TEST(ModelSamplingTest, BracketGraspsAreCentredAndNearTheCentreOfMassFirst) {
   const MeshRaycaster part(testing::BracketMesh());
   const Gripper g = testing::RobotGripper();
@@ -108,6 +109,15 @@ TEST(ModelSamplingTest, BracketGraspsAreCentredAndNearTheCentreOfMassFirst) {
       previous = lever;
     }
   }
+  o.p_P_com = Eigen::Vector3d(0, 0, 0.04);
+  int boss = 0;
+  for (const ModelGrasp& m : SampleModelGrasps(part, g, o)) {
+    if (std::abs(m.contact.width - 0.044) < 1e-3 &&
+        m.X_P_T.translation().head<2>().norm() < 0.002) {
+      ++boss;
+    }
+  }
+  EXPECT_GE(boss, 5) << "no boss grasp centred on its axis";
 }
 
 TEST(ModelSamplingTest, DeterministicForASeed) {
