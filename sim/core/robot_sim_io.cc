@@ -341,6 +341,10 @@ absl::Status RobotSim::SetDynamicsModel(std::optional<std::vector<JointFrictionM
 
 absl::Status RobotSim::SetPayload(std::optional<Payload> payload) {
   if (payload.has_value()) {
+    if (robot_->FindLink("tcp") == nullptr) {
+      return absl::FailedPreconditionError(
+          "the robot has no \"tcp\" link to carry a payload (URDF)");
+    }
     CELL_RETURN_IF_ERROR(ValidatePayloadMass(payload->mass));
     CELL_RETURN_IF_ERROR(ValidatePayloadCom(payload->p_tcp_com));
     CELL_RETURN_IF_ERROR(ValidatePayloadInertia(payload->inertia_com));

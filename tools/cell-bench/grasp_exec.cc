@@ -65,6 +65,10 @@ class DeclaredPayload {
     declared_ = true;
     return sim_.SetPayload(payload);
   }
+  void Clear() {
+    if (declared_) (void)sim_.SetPayload(std::nullopt);  // nullopt is never refused
+    declared_ = false;
+  }
 
  private:
   sim::RobotSim& sim_;
@@ -311,7 +315,9 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
       gripped = s.gripper.close;
       // A grip that holds: tell the controller what the tool now carries (the part at the
       // candidate's X_T_P), as a robot program sets its payload after the grip.
-      if (gripped && result->object_held) {
+      if (!gripped) payload.Clear();
+      // Only the target: another part in the jaws has another pose in the hand.
+      if (gripped && result->object_held && HeldPart(sim) == out.target.id) {
         if (const absl::Status st = payload.Declare(sim::PartPayload(*part, grasp.X_T_P));
             !st.ok()) {
           out.failure = Failure::kExecution;
