@@ -275,6 +275,25 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
   out.joint_names = problem.group_names;
   std::optional<internal::StateChecker> exact;
   if (request.scene) exact.emplace(internal::ExactChecker(*impl_, problem, problem.q_start));
+  // Every target's seed is checked before any is solved (a refused request costs nothing).
+  for (size_t t = 0; t < request.targets.size(); ++t) {
+    const std::vector<double>& seed = request.targets[t].seed_positions;
+    if (seed.empty()) continue;
+    if (seed.size() != problem.group.size()) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("targets[%d].seed_positions: %d values, group \"%s\" has %d joints", t,
+                          seed.size(), request.group, problem.group.size()));
+    }
+    for (size_t i = 0; i < problem.group.size(); ++i) {
+      const double v = seed[i];
+      const int qi = problem.group[i];
+      if (!std::isfinite(v) || v < k.lower()[qi] - 1e-9 || v > k.upper()[qi] + 1e-9) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "targets[%d].seed_positions[%d] (%s) = %g is not finite or outside [%g, %g]", t, i,
+            problem.group_names[i], v, k.lower()[qi], k.upper()[qi]));
+      }
+    }
+  }
   for (size_t t = 0; t < request.targets.size(); ++t) {
     const IkTargetIn& target = request.targets[t];
     if (!(target.position_tolerance >= 0) || !(target.rotation_tolerance >= 0)) {
@@ -299,22 +318,9 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
       };
     }
     Eigen::VectorXd q_seed = problem.q_start;
-    if (!target.seed_positions.empty()) {
-      if (target.seed_positions.size() != problem.group.size()) {
-        return absl::InvalidArgumentError(
-            absl::StrFormat("targets[%d].seed_positions: %d values, group \"%s\" has %d joints", t,
-                            target.seed_positions.size(), request.group, problem.group.size()));
-      }
-      for (size_t i = 0; i < problem.group.size(); ++i) {
-        const double v = target.seed_positions[i];
-        const int qi = problem.group[i];
-        if (!std::isfinite(v) || v < k.lower()[qi] - 1e-9 || v > k.upper()[qi] + 1e-9) {
-          return absl::InvalidArgumentError(absl::StrFormat(
-              "targets[%d].seed_positions[%d] (%s) = %g is not finite or outside [%g, %g]", t, i,
-              problem.group_names[i], v, k.lower()[qi], k.upper()[qi]));
-        }
-        q_seed[qi] = v;
-      }
+    for (size_t i = 0; i < target.seed_positions.size(); ++i) {
+      const int qi = problem.group[i];
+      q_seed[qi] = std::clamp(target.seed_positions[i], k.lower()[qi], k.upper()[qi]);
     }
     auto solutions = SolveIk(k, problem.group, tip, target.X_base_tip, q_seed, ik);
     for (const IkSolution& s : solutions) {

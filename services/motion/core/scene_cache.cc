@@ -89,11 +89,17 @@ uint64_t SceneDigest(const SceneIn& in, double padding_floor) {
 
 std::shared_ptr<const BuiltScene> SceneCache::Find(uint64_t key) const {
   absl::MutexLock lock(&mu_);
-  for (const auto& [k, built] : entries_) {
-    if (k == key) {
-      ++hits_;
-      return built;
+  for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+    if (it->first != key) continue;
+    ++hits_;
+    std::shared_ptr<const BuiltScene> built = it->second;
+    // The most recently used first: a scene in use outlives four others built meanwhile.
+    if (it != entries_.begin()) {
+      auto entry = std::move(*it);
+      entries_.erase(it);
+      entries_.push_front(std::move(entry));
     }
+    return built;
   }
   return nullptr;
 }

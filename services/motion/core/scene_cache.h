@@ -1,5 +1,5 @@
 #pragma once
-// The last few scenes the planner built (their geometry and collision checker), by a digest of
+// The last few scenes the planner used (their geometry and collision checker), by a digest of
 // the request's scene: the grasp planner's reachability sends the same scene (the bin's cloud
 // as occupancy) in every ComputeIk call of one PlanGrasps, and building its checker (voxels,
 // AABB tree) costs far more than the IK it serves.
@@ -41,7 +41,8 @@ class SceneCache {
  private:
   size_t capacity_;
   mutable absl::Mutex mu_;
-  std::deque<std::pair<uint64_t, std::shared_ptr<const BuiltScene>>> entries_;  ///< newest first
+  /// Most recently used first.
+  mutable std::deque<std::pair<uint64_t, std::shared_ptr<const BuiltScene>>> entries_;
   mutable size_t hits_ = 0;
 };
 
