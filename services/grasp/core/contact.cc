@@ -134,7 +134,7 @@ ContactResult AnalyzeContacts(const MeshRaycaster& part, const Gripper& g,
   // The jaws close together (one drive, the right finger mimics the left): contacts off their
   // centre mean the first jaw pushes the part, or the arm, by the offset before the second
   // one touches.
-  const double offset = 0.5 * ((X_T_P * r.left.p).y() + (X_T_P * r.right.p).y());
+  const double offset = CentreOffset(r, X_P_T);
   if (std::abs(offset) > o.max_centre_offset) {
     r.rejection = Rejection::kCollisionTarget;
     r.detail = absl::StrFormat(
@@ -152,6 +152,11 @@ ContactResult AnalyzeContacts(const MeshRaycaster& part, const Gripper& g,
   }
   r.rejection = Rejection::kNone;
   return r;
+}
+
+double CentreOffset(const ContactResult& c, const Eigen::Isometry3d& X_P_T) {
+  const Eigen::Isometry3d X_T_P = X_P_T.inverse();
+  return 0.5 * ((X_T_P * c.left.p).y() + (X_T_P * c.right.p).y());
 }
 
 }  // namespace cell::grasp

@@ -86,4 +86,8 @@ struct ContactOptions {
 ContactResult AnalyzeContacts(const MeshRaycaster& part, const Gripper& gripper,
                               const Eigen::Isometry3d& X_P_T, const ContactOptions& options);
 
+/// How far the contacts' midpoint lies from the jaws' centre along the closing axis (T y), m,
+/// signed: AnalyzeContacts refuses more than max_centre_offset; the sampler re-centres by it.
+double CentreOffset(const ContactResult& contact, const Eigen::Isometry3d& X_P_T);
+
 }  // namespace cell::grasp

@@ -19,6 +19,11 @@ Contact ToBase(const Contact& c, const Eigen::Isometry3d& X_B_P) {
   return {X_B_P * c.p, X_B_P.linear() * c.n};
 }
 
+/// Angle of the approach (T z) from straight down (base -z), rad.
+double Tilt(const Eigen::Isometry3d& X_B_T) {
+  return std::acos(std::clamp(-X_B_T.linear()(2, 2), -1.0, 1.0));
+}
+
 /// Fills the poses and hand-held figures of a candidate whose grasp pose is known.
 void Complete(const GraspPlannerConfig& cfg, const RequestParams& params, const Gripper& g,
               Candidate& c) {
@@ -32,8 +37,7 @@ void Complete(const GraspPlannerConfig& cfg, const RequestParams& params, const 
 bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
                const GraspWorld& world, Candidate& c, Work& work) {
   const GraspPlannerConfig& cfg = model.config;
-  const Eigen::Vector3d approach = c.X_B_T_grasp.linear().col(2);
-  const double tilt = std::acos(std::clamp(-approach.z(), -1.0, 1.0));
+  const double tilt = Tilt(c.X_B_T_grasp);
   if (tilt > cfg.max_approach_tilt) {
     work.Reject(std::move(c), Rejection::kCollisionApproach,
                 absl::StrFormat("approach %.2f rad from straight down (limit %.2f): it would come "
@@ -94,14 +98,6 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
   c.terms.pickability = std::clamp(target.pickability, 0.0, 1.0);
   c.score = TotalScore(c.terms, cfg.weights);
   return true;
-}
-
-}  // namespace
-
-namespace {
-
-double Tilt(const Eigen::Isometry3d& X_B_T) {
-  return std::acos(std::clamp(-X_B_T.linear()(2, 2), -1.0, 1.0));
 }
 
 /// The turn of a grasp whose approach is nearest straight down at the part's pose, or null.

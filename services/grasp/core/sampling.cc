@@ -170,8 +170,7 @@ std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripp
         // Centred on what the pads touch: the ray pair may lie across a wall of the part (a
         // boss around its bore) while the pads close on its outside.
         if (contact.found) {
-          const Eigen::Isometry3d X_T_P = X_P_T.inverse();
-          const double off = 0.5 * ((X_T_P * contact.left.p).y() + (X_T_P * contact.right.p).y());
+          const double off = CentreOffset(contact, X_P_T);
           if (std::abs(off) > 1e-5) {
             X_P_T.translation() += off * y;
             if (!GripperClearOfPart(part, g, X_P_T)) continue;

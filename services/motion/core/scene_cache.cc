@@ -91,7 +91,6 @@ std::shared_ptr<const BuiltScene> SceneCache::Find(uint64_t key) const {
   absl::MutexLock lock(&mu_);
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
     if (it->first != key) continue;
-    ++hits_;
     std::shared_ptr<const BuiltScene> built = it->second;
     // The most recently used first: a scene in use outlives four others built meanwhile.
     if (it != entries_.begin()) {
@@ -111,11 +110,6 @@ void SceneCache::Put(uint64_t key, std::shared_ptr<const BuiltScene> built) {
   }
   entries_.emplace_front(key, std::move(built));
   while (entries_.size() > capacity_) entries_.pop_back();
-}
-
-size_t SceneCache::hits() const {
-  absl::MutexLock lock(&mu_);
-  return hits_;
 }
 
 }  // namespace cell::motion::internal

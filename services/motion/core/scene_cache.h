@@ -36,14 +36,12 @@ class SceneCache {
   explicit SceneCache(size_t capacity = 4) : capacity_(capacity) {}
   std::shared_ptr<const BuiltScene> Find(uint64_t key) const;
   void Put(uint64_t key, std::shared_ptr<const BuiltScene> built);
-  size_t hits() const;
 
  private:
   size_t capacity_;
   mutable absl::Mutex mu_;
   /// Most recently used first.
   mutable std::deque<std::pair<uint64_t, std::shared_ptr<const BuiltScene>>> entries_;
-  mutable size_t hits_ = 0;
 };
 
 }  // namespace cell::motion::internal

@@ -98,8 +98,7 @@ TEST(ModelSamplingTest, BracketGraspsAreCentredAndNearTheCentreOfMassFirst) {
   ASSERT_GE(grasps.size(), 20u);
   double previous = 0.0;
   for (const ModelGrasp& m : grasps) {
-    const Eigen::Isometry3d X_T_P = m.X_P_T.inverse();
-    const double offset = 0.5 * ((X_T_P * m.contact.left.p).y() + (X_T_P * m.contact.right.p).y());
+    const double offset = CentreOffset(m.contact, m.X_P_T);
     EXPECT_LE(std::abs(offset), o.contact.max_centre_offset) << m.name;
     const Eigen::Vector3d y = m.X_P_T.linear().col(1);
     const Eigen::Vector3d r = o.p_P_com - 0.5 * (m.contact.left.p + m.contact.right.p);
