@@ -37,6 +37,7 @@
 #include "sim/core/randomization.h"
 #include "sim/core/render/renderer.h"
 #include "sim/core/safety.h"
+#include "sim/core/shaker.h"
 #include "sim/core/sim_types.h"
 #include "sim/core/thermal.h"
 #include "sim/core/trajectory.h"
@@ -105,6 +106,22 @@ class RobotSim {
   absl::Status PressCycleStart();
   absl::Status SetConveyor(bool running);
   MachineSnapshot Machine() const;
+
+  /// What ShakeBin did.
+  struct ShakeResult {
+    double shake_s = 0.0;   ///< sim seconds the bin shook
+    double settle_s = 0.0;  ///< sim seconds after it until the parts in the bin lay still
+    bool settled = false;   ///< false: some still moved after kShakeMaxSettle
+    int parts_in_bin = 0;   ///< parts in the bin afterwards (the station's own count: truth)
+  };
+  static constexpr double kShakeMaxSettle = 3.0;  ///< s
+  /// Shakes the bin (the bin station's shaker, shaker.h) and waits until the parts in it lie
+  /// still again (or kShakeMaxSettle passes). INVALID_ARGUMENT naming the parameter out of
+  /// range; FAILED_PRECONDITION in a safety stop, while the robot moves (trajectory or walk),
+  /// or while it reaches into the bin (the tcp within 10 cm above its rim, or a robot body
+  /// touching the bin or a part in it): nothing moves then. CANCELLED when `stop` ends the wait
+  /// (the shake itself runs to its end: the bin comes back to rest).
+  absl::StatusOr<ShakeResult> ShakeBin(const ShakeParams& params, const StopPredicate& stop);
 
   SafetySnapshot Safety() const;
   /// The camera the robot reports: intrinsics and X_link_C (optical frame relative to the
@@ -210,6 +227,7 @@ class RobotSim {
   std::unique_ptr<JointController> controller_;
   std::unique_ptr<ThermalModel> thermal_;
   MachineModel machine_{MachineParams{}};
+  BinShaker shaker_;
   SafetyController safety_;
   HeartbeatWatchdog watchdog_;
   SafetyInputs safety_inputs_;

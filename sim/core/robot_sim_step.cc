@@ -29,6 +29,7 @@ absl::Status RobotSim::ResetLocked(const ResetCommand& c) {
     gripper_->active = false;
     ++gripper_->generation;
   }
+  shaker_ = BinShaker();  // the new world's bin rests where the cell puts it
   seed_ = c.seed;
   rng_.seed(c.seed);
   sensor_rng_.seed(c.seed ^ 0x9e3779b97f4a7c15ull);
@@ -237,6 +238,7 @@ void RobotSim::StepLocked() {
   machine_.Step(t, dt);
   world_->SetDoorOpening(machine_.door_opening());
   world_->SetConveyorSpeed(machine_.conveyor_speed());
+  if (const std::optional<Eigen::Vector3d> shake = shaker_.Step(t)) world_->SetBinOffset(*shake);
   RecordProgressLocked(q_des);
 
   // Bookkeeping every 10 ms: deliveries off the conveyor's end, machined parts, collisions.

@@ -1,5 +1,5 @@
-// PhysicsWorld: the workstation's solids, the sliding door, the conveyor belt, and the
-// contact-added callback (per-child friction of robot bodies, belt surface motion).
+// PhysicsWorld: the workstation's solids, the sliding door, the shaking bin, the conveyor belt, and
+// the contact-added callback (per-child friction of robot bodies, belt surface motion).
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -65,7 +65,7 @@ absl::Status PhysicsWorldImpl::InitWorkstation() {
   belt_->X_W_belt = cell_.conveyor.X_W_belt;
   belt_->length = cell_.conveyor.length;
   belt_->width = cell_.conveyor.width;
-  for (const std::string* named : {&cell_.door.solid, &cell_.conveyor.solid}) {
+  for (const std::string* named : {&cell_.door.solid, &cell_.bin.solid, &cell_.conveyor.solid}) {
     if (!named->empty() && cell_.FindSolid(*named) == nullptr) {
       return absl::InvalidArgumentError(
           absl::StrCat("cell names solid '", *named, "', which is not among its solids"));
@@ -74,28 +74,36 @@ absl::Status PhysicsWorldImpl::InitWorkstation() {
   for (const model::Solid& solid : cell_.solids) {
     if (solid.shapes.empty()) continue;
     const bool is_door = !cell_.door.solid.empty() && solid.name == cell_.door.solid;
+    const bool is_bin = !cell_.bin.solid.empty() && solid.name == cell_.bin.solid;
     const bool is_belt = !cell_.conveyor.solid.empty() && solid.name == cell_.conveyor.solid;
+    const bool moves = is_door || is_bin;
     CELL_ASSIGN_OR_RETURN(
         btCompoundShape * shape,
-        shapes_.MakeCompound(solid.shapes, Eigen::Isometry3d::Identity(), /*is_static=*/!is_door,
+        shapes_.MakeCompound(solid.shapes, Eigen::Isometry3d::Identity(), /*is_static=*/!moves,
                              absl::StrCat("solid '", solid.name, "'")));
     auto tag = std::make_unique<BodyTag>();
     tag->name = "solid:" + solid.name;
     tag->friction = solid.material.friction;
-    if (is_door) {
-      X_W_door_closed_ = solid.X_W_solid;
-      door_motion_ = std::make_unique<btDefaultMotionState>(ToBt(solid.X_W_solid));
-      btRigidBody::btRigidBodyConstructionInfo info(0.0, door_motion_.get(), shape);
+    if (moves) {
+      KinematicSolid& k = is_door ? door_ : bin_;
+      k.X_W_rest = solid.X_W_solid;
+      k.motion = std::make_unique<btDefaultMotionState>(ToBt(solid.X_W_solid));
+      btRigidBody::btRigidBodyConstructionInfo info(0.0, k.motion.get(), shape);
       info.m_friction = solid.material.friction;
       info.m_restitution = solid.material.restitution;
       info.m_rollingFriction = kRollingFriction;
       info.m_spinningFriction = kSpinningFriction;
-      door_ = std::make_unique<btRigidBody>(info);
-      door_->setCollisionFlags(door_->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-      // Asleep while it stands still (no cost per step); SetDoorOpening wakes it.
-      door_->setSleepingThresholds(1e-6, 1e-6);
-      door_->setUserPointer(tag.get());
-      world_->addRigidBody(door_.get(), kGroupKinematic, kMaskKinematic);
+      k.body = std::make_unique<btRigidBody>(info);
+      // Mass 0 made it static; a kinematic body must not be, or the world never lets it fall
+      // asleep again after a move (and it keeps waking whatever it touches).
+      k.body->setCollisionFlags(
+          (k.body->getCollisionFlags() & ~btCollisionObject::CF_STATIC_OBJECT) |
+          btCollisionObject::CF_KINEMATIC_OBJECT);
+      // Asleep while it stands still (no cost per step); moving it wakes it.
+      k.body->setSleepingThresholds(1e-6, 1e-6);
+      k.body->setUserPointer(tag.get());
+      world_->addRigidBody(k.body.get(), kGroupKinematic, kMaskKinematic);
+      k.body->setActivationState(ISLAND_SLEEPING);
     } else {
       auto object = std::make_unique<btCollisionObject>();
       object->setCollisionShape(shape);
@@ -123,16 +131,24 @@ absl::Status PhysicsWorldImpl::InitWorkstation() {
   return absl::OkStatus();
 }
 
+void PhysicsWorldImpl::MoveKinematic(KinematicSolid& k, const Eigen::Isometry3d& X_W) {
+  // The world reads the motion state at the start of the next step and derives the body's
+  // velocity from the change, so a closing door or a shaking bin pushes the parts it touches.
+  k.motion->setWorldTransform(ToBt(X_W));
+  k.body->activate(true);
+}
+
 void PhysicsWorldImpl::SetDoorOpening(double opening_m) {
-  if (door_ == nullptr || !std::isfinite(opening_m)) return;
+  if (door_.body == nullptr || !std::isfinite(opening_m)) return;
   const double opening = std::clamp(opening_m, 0.0, std::max(0.0, cell_.door.travel));
   Eigen::Vector3d direction = cell_.door.open_direction_W;
   if (direction.norm() > 0.0) direction.normalize();
-  const Eigen::Isometry3d X_W_door = Eigen::Translation3d(direction * opening) * X_W_door_closed_;
-  // The world reads the motion state at the start of the next step and derives the door's
-  // velocity from the change, so a door closing on a part pushes it.
-  door_motion_->setWorldTransform(ToBt(X_W_door));
-  door_->activate(true);
+  MoveKinematic(door_, Eigen::Translation3d(direction * opening) * door_.X_W_rest);
+}
+
+void PhysicsWorldImpl::SetBinOffset(const Eigen::Vector3d& offset_W) {
+  if (bin_.body == nullptr || !offset_W.allFinite()) return;
+  MoveKinematic(bin_, Eigen::Translation3d(offset_W) * bin_.X_W_rest);
 }
 
 void PhysicsWorldImpl::SetConveyorSpeed(double speed_mps) {

@@ -50,7 +50,9 @@ PhysicsWorldImpl::~PhysicsWorldImpl() {
     for (auto& constraint : constraints_) world_->removeMultiBodyConstraint(constraint.get());
     for (auto& collider : robot_.colliders) world_->removeCollisionObject(collider.get());
     if (robot_.multibody != nullptr) world_->removeMultiBody(robot_.multibody.get());
-    if (door_ != nullptr) world_->removeRigidBody(door_.get());
+    for (KinematicSolid* k : {&door_, &bin_}) {
+      if (k->body != nullptr) world_->removeRigidBody(k->body.get());
+    }
     for (auto& solid : solids_) world_->removeCollisionObject(solid.get());
   }
   world_.reset();

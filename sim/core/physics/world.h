@@ -1,8 +1,9 @@
 #pragma once
 // The simulated robot and workstation in Bullet (double precision): the robot as a btMultiBody
 // built from the RobotModel (URDF via urdfdom; no hand-written dynamics), every Solid of the
-// CellDescription as a static or kinematic body, parts as dynamic rigid bodies with their
-// collision primitives, mass and friction. Contact and friction decide whether a part is held.
+// CellDescription as a static or kinematic body (the door and the bin move), parts as dynamic rigid
+// bodies with their collision primitives, mass and friction. Contact and friction decide whether a
+// part is held.
 //
 // The robot's base is kinematic: Walk moves it by SetBasePose(). Joints are driven by torques
 // (the controller in sim/core/control computes them); Bullet integrates at a fixed step.
@@ -98,6 +99,11 @@ class PhysicsWorld {
   virtual void SetDoorOpening(double opening_m) = 0;
   /// Belt surface speed, m/s (parts on the belt are carried).
   virtual void SetConveyorSpeed(double speed_mps) = 0;
+  /// Displaces the bin (the cell's bin solid, kinematic like the door) by `offset_W` from where
+  /// the cell puts it: the bin station's shaker. The world derives the bin's velocity from the
+  /// change, so the moving floor and walls push and toss the parts in it. No-op without a bin
+  /// solid or for a non-finite offset.
+  virtual void SetBinOffset(const Eigen::Vector3d& offset_W) = 0;
 
   // Parts.
   /// Adds a part of a library type at X_W_part (part frame P) at rest; ids count up from 0.

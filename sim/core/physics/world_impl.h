@@ -79,6 +79,7 @@ class PhysicsWorldImpl final : public PhysicsWorld {
   Eigen::Isometry3d LinkPose(const std::string& link) const override;
 
   void SetDoorOpening(double opening_m) override;
+  void SetBinOffset(const Eigen::Vector3d& offset_W) override;
   void SetConveyorSpeed(double speed_mps) override;
 
   absl::StatusOr<int> AddPart(const std::string& type, const Eigen::Isometry3d& X_W_part) override;
@@ -134,9 +135,16 @@ class PhysicsWorldImpl final : public PhysicsWorld {
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints_;
   std::vector<std::unique_ptr<btCollisionObject>> solids_;
   std::vector<std::unique_ptr<BodyTag>> solid_tags_;
-  std::unique_ptr<btDefaultMotionState> door_motion_;
-  std::unique_ptr<btRigidBody> door_;
-  Eigen::Isometry3d X_W_door_closed_ = Eigen::Isometry3d::Identity();
+  /// A solid moved by the world's own calls (door, bin): kinematic, asleep while still.
+  struct KinematicSolid {
+    std::unique_ptr<btDefaultMotionState> motion;
+    std::unique_ptr<btRigidBody> body;
+    Eigen::Isometry3d X_W_rest = Eigen::Isometry3d::Identity();  ///< closed door, cell's bin
+  };
+  /// Moves a kinematic solid to X_W and wakes it (the next step derives its velocity).
+  static void MoveKinematic(KinematicSolid& k, const Eigen::Isometry3d& X_W);
+  KinematicSolid door_;
+  KinematicSolid bin_;
   std::unique_ptr<BeltSurface> belt_;
   btCollisionObject* belt_object_ = nullptr;
 
