@@ -76,7 +76,7 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
     }
   };
   while (shaker_.active()) {
-    if (stop()) return absl::CancelledError("shake call ended before the bin came to rest");
+    if (stop()) return absl::DeadlineExceededError("shake call ended before the bin came to rest");
     wait();
   }
   result.shake_s = world_->time() - t0;
@@ -98,7 +98,7 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
       result.settled = still;
       return result;
     }
-    if (stop()) return absl::CancelledError("shake call ended before the parts settled");
+    if (stop()) return absl::DeadlineExceededError("shake call ended before the parts settled");
     wait();
   }
 }

@@ -8,6 +8,6 @@ cell_cc_library(NAME sim_grpc
 
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME sim_grpc_test LABELS unit
-    SRCS test/robot_service_test.cc test/payload_service_test.cc
+    SRCS test/robot_service_test.cc test/payload_service_test.cc test/shake_service_test.cc
     DEPS cell::sim_grpc)
 endif()

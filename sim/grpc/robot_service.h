@@ -98,6 +98,8 @@ class RobotService final : public robot::v1::Robot::Service {
   grpc::Status PressCycleStart(grpc::ServerContext* context,
                                const robot::v1::PressCycleStartRequest* request,
                                robot::v1::PressCycleStartResponse* response) override;
+  grpc::Status ShakeBin(grpc::ServerContext* context, const robot::v1::ShakeBinRequest* request,
+                        robot::v1::ShakeBinResponse* response) override;
   grpc::Status SetConveyor(grpc::ServerContext* context,
                            const robot::v1::SetConveyorRequest* request,
                            robot::v1::SetConveyorResponse* response) override;

@@ -109,6 +109,26 @@ grpc::Status RobotService::SetConveyor(grpc::ServerContext*, const rpb::SetConve
   });
 }
 
+grpc::Status RobotService::ShakeBin(grpc::ServerContext* context,
+                                    const rpb::ShakeBinRequest* request,
+                                    rpb::ShakeBinResponse* response) {
+  return Run([&]() -> absl::Status {
+    CELL_ASSIGN_OR_RETURN(RobotSim * sim, handle_.Get());
+    ShakeParams params;
+    if (request->amplitude_m() != 0.0) params.amplitude_m = request->amplitude_m();
+    if (request->frequency_hz() != 0.0) params.frequency_hz = request->frequency_hz();
+    if (request->duration_s() != 0.0) params.duration_s = request->duration_s();
+    CELL_RETURN_IF_ERROR(ValidateShake(params));
+    CELL_RETURN_IF_ERROR(CheckMayMove(*sim));
+    absl::StatusOr<RobotSim::ShakeResult> shook = sim->ShakeBin(params, StopOf(context));
+    if (!shook.ok()) return MapInterrupted(shook.status(), context, "bin shake");
+    response->set_shake_s(shook->shake_s);
+    response->set_settle_s(shook->settle_s);
+    response->set_settled(shook->settled);
+    return absl::OkStatus();
+  });
+}
+
 grpc::Status RobotService::GetMachineState(grpc::ServerContext*, const rpb::GetMachineStateRequest*,
                                            rpb::GetMachineStateResponse* response) {
   return Run([&]() -> absl::Status {

@@ -2,7 +2,7 @@
 # cell-bench's grasp suite end to end on a small set: 2 simulated bins of 8 brackets through the
 # real detector and grasp planner, the best grasp of each executed in the simulator and judged
 # by its truth. Checks the JSON keys of bench.md (and the suite's own), that the rates are
-# fractions, that the planner generated and returned candidates and timed itself, that every
+# fractions, that the shakes add up, that the planner generated and returned candidates and timed itself, that every
 # scene has a result, and that bad options exit 2 naming the option.
 set -uo pipefail
 root=${1:-$(cd "$(dirname "$0")/../.." && pwd)}
@@ -21,7 +21,8 @@ else
     const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
     const keys = ["scenes", "parts", "grasp_success_rate", "time_ms_p50", "time_ms_p95",
                   "reachability_ms_p50", "plan_pick_ms_p50", "candidates_generated_p50",
-                  "rejections", "failure_kinds", "failures", "per_scene", "base_pose"];
+                  "rejections", "failure_kinds", "failures", "per_scene", "base_pose",
+                  "no_grasp_first_look_rate", "shakes_total", "max_shakes"];
     const missing = keys.filter((k) => !(k in j));
     const bad = [];
     if (j.suite !== "grasp" || missing.length) bad.push(`missing keys ${missing.join(", ")}`);
@@ -30,6 +31,8 @@ else
     if (!(j.time_ms_p50 > 0 && j.time_ms_p95 >= j.time_ms_p50)) bad.push("times");
     if (!(j.candidates_generated_p50 > 0)) bad.push("no candidate generated");
     for (const s of j.per_scene) if (!s.result) bad.push(`scene ${s.scene} has no result`);
+    const shaken = j.per_scene.reduce((n, s) => n + (s.shakes || 0), 0);
+    if (j.shakes_total !== shaken || j.max_shakes !== 3) bad.push("shakes_total is not the scenes' sum");
     if (bad.length) {
       console.log(`FAIL grasp: ${bad.join("; ")}; failures ${JSON.stringify(j.failures)}`);
       process.exit(1);
@@ -53,5 +56,6 @@ bad_option() {
 bad_option --root "$root" --scenes 0 --scenes
 bad_option --root "$root" --parts 99 --parts
 bad_option --root "$root" --base nowhere --base
+bad_option --root "$root" --max-shakes -1 --max-shakes
 bad_option --root "$tmp/none" --root
 exit $fail

@@ -115,6 +115,9 @@ class GraspBench {
  public:
   static absl::StatusOr<std::unique_ptr<GraspBench>> Create(const GraspOptions& o, uint64_t seed);
   absl::StatusOr<Row> RunScene(int index);
+  /// One look at the bin: detect, plan and, when there is a grasp, execute it (true); false
+  /// when there was none (row says why).
+  absl::StatusOr<bool> RunLook(const BenchScene& scene, Row& row);
 
  private:
   GraspBench() = default;
@@ -180,6 +183,7 @@ absl::StatusOr<bool> GraspBench::Plan(const Seen& seen, MotionReachability& reac
   const auto t0 = Clock::now();
   absl::StatusOr<grasp::PlanGraspsOut> out = planner_->PlanGrasps(in);
   row.plan_ms = MsSince(t0);
+  row.plan_ms_looks.push_back(row.plan_ms);
   if (!out.ok()) return out.status();
   row.reach_ms = reach.stats().seconds * 1e3;
   row.reach_calls = reach.stats().ik_calls;
@@ -208,6 +212,27 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   row.index = index;
   CELL_ASSIGN_OR_RETURN(BenchScene scene, source_->Make(index));
   row.seed = scene.seed;
+  // NO_GRASP is the supervisor's cue to shake the bin and look again (architecture.md §6):
+  // up to --max-shakes times, then the scene counts as failed.
+  for (;;) {
+    row.failure = Failure::kNone;
+    row.reason.clear();
+    row.rejected.clear();
+    CELL_ASSIGN_OR_RETURN(const bool executed, RunLook(scene, row));
+    if (executed || row.shakes >= o_.max_shakes) return row;
+    sim::RobotSim::ShakeResult shake;
+    CELL_ASSIGN_OR_RETURN(scene, source_->ShakeAndLook(scene, &shake));
+    ++row.shakes;
+    row.shake_s += shake.shake_s + shake.settle_s;
+    std::fprintf(stderr,
+                 "  scene %d: %s; shook the bin (%d of at most %d, %.1f s) and looks again\n",
+                 index + 1, row.reason.substr(0, 60).c_str(), row.shakes, o_.max_shakes,
+                 shake.shake_s + shake.settle_s);
+  }
+}
+
+absl::StatusOr<bool> GraspBench::RunLook(const BenchScene& scene, Row& row) {
+  const int index = row.index;
   const perception::DetectRequest request = perception_bench::DetectRequestFor(scene);
   auto t0 = Clock::now();
   CELL_ASSIGN_OR_RETURN(perception::DetectResult detected, detector_->Detect(request));
@@ -221,11 +246,12 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   }
   row.instances = static_cast<int>(seen.parts.size());
   row.cloud_points = seen.cloud.points.size();
+  row.pickable = 0;
   for (const grasp::PartIn& p : seen.parts) row.pickable += p.pickable;
   if (seen.parts.empty()) {
     row.failure = Failure::kNoGrasp;
     row.reason = "no grasp: perception found no part (" + detected.message + ")";
-    return row;
+    return false;
   }
   sim::RobotSim& sim = source_->sim();
   // The base pose the robot plans with: its odometry, or corrected by the refined bin.
@@ -243,8 +269,9 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   MotionReachability reach(*motion_, StartState(sim), reach_scene, seen.cloud, ro);
   grasp::Candidate best;
   Eigen::Vector3d p_B = Eigen::Vector3d::Zero();
-  CELL_ASSIGN_OR_RETURN(const bool planned, Plan(seen, reach, index == 0, row, &best, &p_B));
-  if (!planned) return row;
+  CELL_ASSIGN_OR_RETURN(const bool planned,
+                        Plan(seen, reach, index == 0 && scene.look == 0, row, &best, &p_B));
+  if (!planned) return false;
   if (o_.target_margin > 0 && best.cloud_label != 0) {
     for (const grasp::PartIn& p : seen.parts) {
       if (p.instance_id != best.instance_id) continue;
@@ -262,12 +289,15 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   row.executed = true;
   row.failure = row.exec.failure;
   row.reason = row.exec.reason;
-  return row;
+  return true;
 }
 
 int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) {
   GraspOptions o = given;
   o.root = cell_motion::FindRoot(o.root);
+  if (o.max_shakes < 0 || o.max_shakes > 10) {
+    return Bad(absl::StrFormat("--max-shakes must lie in [0, 10], got %d", o.max_shakes));
+  }
   if (o.scenes < 1 || o.scenes > 10000) {
     return Bad(absl::StrFormat("--scenes must lie in [1, 10000], got %d", o.scenes));
   }
@@ -298,21 +328,22 @@ int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) 
     const Row& r = *row;
     std::fprintf(stderr,
                  "grasp scene %d/%d (seed %llu): %d instances (%d pickable), %u candidates, %u "
-                 "grasps, PlanGrasps %.1f ms (reach %.1f ms, %d IK calls), PlanPick %.0f ms: "
+                 "grasps, PlanGrasps %.1f ms (reach %.1f ms, %d IK calls), PlanPick %.0f ms%s: "
                  "%s\n",
                  i + 1, o.scenes, static_cast<unsigned long long>(r.seed), r.instances, r.pickable,
                  r.generated, r.returned, r.plan_ms, r.reach_ms, r.reach_calls,
                  r.executed ? r.exec.plan_ms : 0.0,
+                 r.shakes > 0 ? absl::StrFormat(", after %d shake(s)", r.shakes).c_str() : "",
                  r.failure == Failure::kNone ? "held" : r.reason.c_str());
     rows.push_back(*row);
   }
   Summarize(rows, o, report);
   FILE* table = c.json_path == "-" ? stderr : stdout;
-  std::fprintf(table, "%5s %5s %9s %8s %8s %9s  %s\n", "scene", "pick", "plan_ms", "reach_ms",
-               "cands", "pick_ms", "result");
+  std::fprintf(table, "%5s %5s %6s %9s %8s %8s %9s  %s\n", "scene", "pick", "shakes", "plan_ms",
+               "reach_ms", "cands", "pick_ms", "result");
   for (const Row& r : rows) {
-    std::fprintf(table, "%5d %5d %9.1f %8.1f %8u %9.0f  %s\n", r.index, r.pickable, r.plan_ms,
-                 r.reach_ms, r.generated, r.executed ? r.exec.plan_ms : 0.0,
+    std::fprintf(table, "%5d %5d %6d %9.1f %8.1f %8u %9.0f  %s\n", r.index, r.pickable, r.shakes,
+                 r.plan_ms, r.reach_ms, r.generated, r.executed ? r.exec.plan_ms : 0.0,
                  r.failure == Failure::kNone ? "held" : r.reason.substr(0, 90).c_str());
   }
   return 0;
@@ -355,6 +386,11 @@ SuiteRun AddGraspSuite(CLI::App& suite) {
           "m; > 0: scene points within this distance of the target's detected model are "
           "the target's in PlanPick's scene (0: its cloud label only, as the cell sends it)")
       ->capture_default_str();
+  suite
+      .add_option("--max-shakes", o->max_shakes,
+                  "after a NO_GRASP the bin is shaken and looked at again, at most this often "
+                  "(as the supervisor does; 0: a NO_GRASP fails the scene)")
+      ->capture_default_str();
   suite.add_flag("--reach-sequential", o->reach_sequential,
                  "one ComputeIk call per reachability query (to measure the grouping)");
   suite.add_option("--cache-dir", o->cache_dir, "perception model cache")->capture_default_str();
@@ -363,11 +399,14 @@ SuiteRun AddGraspSuite(CLI::App& suite) {
   suite.footer(
       "Per scene (seed + scene index): a settled bin of --parts brackets, the robot walked to the "
       "bin station and its wrist camera at bin_view; DetectParts (perception core); PlanGrasps "
-      "(grasp core) with reachability by the motion core's ComputeIk; the best grasp planned "
+      "(grasp core) with reachability by the motion core's ComputeIk; on NO_GRASP the bin is "
+      "shaken (the station's shaker, RobotSim::ShakeBin) and looked at again, up "
+      "to --max-shakes times; the best grasp planned "
       "with PlanPick (transfer to --transfer-pose), run in the simulator and held --hold-s; "
       "success = the simulator's truth has the detected part in the gripper after the lift, the "
       "transfer and the hold, and no robot contact. Keys: scenes, grasp_success_rate, "
-      "time_ms_p50/p95 (PlanGrasps wall), reachability_ms_p50/p95, "
+      "time_ms_p50/p95 (PlanGrasps wall, every look), reachability_ms_p50/p95, "
+      "no_grasp_first_look_rate, shakes_total, "
       "time_excl_reachability_ms_p50, stage_ms_mean, plan_pick_ms_p50/p95, "
       "candidates_generated_p50, rejections, failure_kinds, failures, per_scene.");
   return [o](const CommonOptions& c, Report& r) { return RunGrasp(*o, c, r); };

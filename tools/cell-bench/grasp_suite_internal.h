@@ -25,7 +25,8 @@ struct GraspOptions {
   std::string base = "localized";
   double target_margin = 0.0;
   bool reach_sequential = false;
-  int rejected = 0;  ///< rejected candidates listed per scene
+  int rejected = 0;    ///< rejected candidates listed per scene
+  int max_shakes = 3;  ///< shakes after NO_GRASP before the scene fails
 };
 
 /// What one scene gave.
@@ -34,7 +35,10 @@ struct Row {
   uint64_t seed = 0;
   int instances = 0, pickable = 0;
   double detect_ms = 0.0;
-  double plan_ms = -1.0, reach_ms = 0.0;  ///< PlanGrasps; -1 when it did not run
+  double plan_ms = -1.0, reach_ms = 0.0;  ///< the last PlanGrasps; -1 when it did not run
+  std::vector<double> plan_ms_looks;      ///< every PlanGrasps of the scene (one per look)
+  int shakes = 0;                         ///< bin shakes after NO_GRASP
+  double shake_s = 0.0;                   ///< sim seconds of shaking and settling
   int reach_calls = 0;
   int claimed = 0;  ///< cloud points given to the target (--target-margin)
   size_t cloud_points = 0;

@@ -17,13 +17,15 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
   std::map<grasp::Rejection, uint64_t> rejections;
   std::map<std::string, int> kinds;
   nlohmann::json failures = nlohmann::json::array(), per_scene = nlohmann::json::array();
-  int ok = 0, planned = 0;
+  int ok = 0, planned = 0, first_look_no_grasp = 0, shakes = 0;
   for (const Row& r : rows) {
     ok += r.failure == Failure::kNone;
     detect_ms.push_back(r.detect_ms);
+    first_look_no_grasp += r.shakes > 0 || r.failure == Failure::kNoGrasp;
+    shakes += r.shakes;
+    plan_ms.insert(plan_ms.end(), r.plan_ms_looks.begin(), r.plan_ms_looks.end());
     if (r.plan_ms >= 0) {
       ++planned;
-      plan_ms.push_back(r.plan_ms);
       reach_ms.push_back(r.reach_ms);
       excl_ms.push_back(r.plan_ms - r.reach_ms);
       generated.push_back(r.generated);
@@ -53,6 +55,7 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
                         {"grasps", r.returned},
                         {"grasp", r.grasp_name},
                         {"score", r.grasp_score},
+                        {"shakes", r.shakes},
                         {"result", FailureName(r.failure)}};
     if (r.executed) {
       const grasp::Candidate& g = r.grasp;
@@ -95,6 +98,9 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
   report.Set("scenes", rows.size());
   report.Set("parts", o.parts);
   report.Set("grasp_success_rate", ok / n);
+  report.Set("no_grasp_first_look_rate", first_look_no_grasp / n);
+  report.Set("shakes_total", shakes);
+  report.Set("max_shakes", o.max_shakes);
   report.Set("time_ms_p50", Percentile(plan_ms, 0.5));
   report.Set("time_ms_p95", Percentile(plan_ms, 0.95));
   report.Set("reachability_ms_p50", Percentile(reach_ms, 0.5));

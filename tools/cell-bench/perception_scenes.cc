@@ -73,6 +73,23 @@ absl::StatusOr<BenchScene> SceneSource::Make(int index) {
   // An evaluation set-up: the arm put at bin_view directly (planning it is the motion bench's).
   CELL_RETURN_IF_ERROR(sim_->TeleportArm(sim_->robot().named_poses().at("bin_view")));
   sim_->AdvanceForTest(0.5);
+  CELL_RETURN_IF_ERROR(Capture(&scene));
+  return scene;
+}
+
+absl::StatusOr<BenchScene> SceneSource::ShakeAndLook(const BenchScene& before,
+                                                     sim::RobotSim::ShakeResult* shake) {
+  CELL_ASSIGN_OR_RETURN(*shake, sim_->ShakeBin(sim::ShakeParams{}, [] { return false; }));
+  BenchScene scene;
+  scene.index = before.index;
+  scene.seed = before.seed;
+  scene.look = before.look + 1;
+  CELL_RETURN_IF_ERROR(Capture(&scene));
+  return scene;
+}
+
+absl::Status SceneSource::Capture(BenchScene* out) {
+  BenchScene& scene = *out;
   CELL_ASSIGN_OR_RETURN(const sim::RgbdCapture capture, sim_->CaptureRgbd());
   const sim::GroundTruth truth = sim_->Truth();  // same instant: nothing stepped in between
 
@@ -107,7 +124,7 @@ absl::StatusOr<BenchScene> SceneSource::Make(int index) {
                                          mesh_, scene.intrinsics, scene.X_BC.inverse(),
                                          &scene.parts));
   scene.object_id = capture.image.object_id;
-  return scene;
+  return absl::OkStatus();
 }
 
 absl::Status MeasureVisibility(const std::vector<int32_t>& object_id, int first_part_object,

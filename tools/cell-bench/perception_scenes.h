@@ -49,6 +49,7 @@ struct BenchScene {
   double stop_error_m = 0.0;       ///< |odometry - true| base position, x-y
   std::vector<TruePart> parts;     ///< every part in the bin
   std::vector<int32_t> object_id;  ///< the capture's object ids (-1: none)
+  int look = 0;                    ///< 0: the first look at the bin; n: after n shakes
 };
 
 perception::Intrinsics ToIntrinsics(const sim::CameraModel& camera);
@@ -62,6 +63,10 @@ class SceneSource {
 
   /// Scene `index`: Reset(seed + index), walk to the bin, bin_view, capture, truth.
   absl::StatusOr<BenchScene> Make(int index);
+  /// Shakes the bin (RobotSim::ShakeBin, default parameters; the arm stays at bin_view) and
+  /// looks again: the same scene index and seed, look + 1. FAILED_PRECONDITION from the shaker.
+  absl::StatusOr<BenchScene> ShakeAndLook(const BenchScene& before,
+                                          sim::RobotSim::ShakeResult* shake);
 
   const sim::RobotSim& sim() const { return *sim_; }
   sim::RobotSim& sim() { return *sim_; }  ///< for executing motions in the scene
@@ -69,6 +74,8 @@ class SceneSource {
 
  private:
   SceneSource() = default;
+  /// Captures at the current state into `scene` (image, camera, bin prior, truth, visibility).
+  absl::Status Capture(BenchScene* scene);
   std::unique_ptr<sim::RobotSim> sim_;
   model::TriangleMesh mesh_;  ///< the bracket's render mesh (mesh.ply), in P
   int parts_ = 0;
