@@ -17,6 +17,6 @@ if(CELL_BUILD_TESTS)
     DEPS cell::sim_core)
   cell_cc_test(NAME robot_sim_test LABELS unit
     SRCS test/robot_sim_test.cc test/scripted_pick_test.cc test/held_payload_test.cc
-         test/shake_bin_test.cc test/sim_test_util.cc
+         test/shake_bin_test.cc test/self_contact_test.cc test/sim_test_util.cc
     DEPS cell::sim_core)
 endif()

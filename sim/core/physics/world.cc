@@ -1,6 +1,7 @@
 // PhysicsWorld: set-up, stepping and the robot multibody.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <utility>
 
 #include "LinearMath/btTransformUtil.h"
@@ -36,6 +37,75 @@ struct OverlapCallback : btCollisionWorld::ContactResultCallback {
     return 0;
   }
 };
+
+// How far a contact's witness point may lie outside its own shape (shape margins are 1 mm).
+constexpr double kWitnessTolerance = 0.0015;  // m
+
+// Distance of p (shape frame) outside a box, Z-cylinder or sphere; 0 inside; 0 for others.
+double OutsideShape(const btCollisionShape* shape, const btVector3& p) {
+  switch (shape->getShapeType()) {
+    case BOX_SHAPE_PROXYTYPE: {
+      const btVector3 h = static_cast<const btBoxShape*>(shape)->getHalfExtentsWithMargin();
+      const Eigen::Vector3d q(std::max(0.0, std::abs(p.x()) - h.x()),
+                              std::max(0.0, std::abs(p.y()) - h.y()),
+                              std::max(0.0, std::abs(p.z()) - h.z()));
+      return q.norm();
+    }
+    case CYLINDER_SHAPE_PROXYTYPE: {
+      const auto* c = static_cast<const btCylinderShape*>(shape);
+      if (c->getUpAxis() != 2) return 0.0;
+      const btVector3 h = c->getHalfExtentsWithMargin();
+      const double dr = std::max(0.0, std::hypot(p.x(), p.y()) - h.x());
+      const double dz = std::max(0.0, std::abs(p.z()) - h.z());
+      return std::hypot(dr, dz);
+    }
+    case SPHERE_SHAPE_PROXYTYPE:
+      return std::max(0.0, p.length() - static_cast<const btSphereShape*>(shape)->getRadius());
+    default:
+      return 0.0;
+  }
+}
+
+// How far a manifold point's witness on object `o` (child `index` of a compound) lies outside
+// that child shape.
+double WitnessOutside(const btCollisionObject* o, int index, const btVector3& p_W) {
+  const btCollisionShape* shape = o->getCollisionShape();
+  btTransform X = o->getWorldTransform();
+  if (shape->isCompound()) {
+    const auto* compound = static_cast<const btCompoundShape*>(shape);
+    if (index < 0 || index >= compound->getNumChildShapes()) return 0.0;
+    X = X * compound->getChildTransform(index);
+    shape = compound->getChildShape(index);
+  }
+  return OutsideShape(shape, X.inverse() * p_W);
+}
+
+// Bullet's multipoint manifolds (the perturbation that gives a part lying on a face several
+// contact points) also run for the robot's curved link shapes, and there they can add points
+// that lie off the shapes: a cylinder 5 mm from a box got a "touching" point 1 cm outside the
+// box, and the solver pushed the arm away with hundreds of newtons. Robot self-contacts
+// whose witness points are not on their shapes are dropped before the solver sees them.
+void DropPhantomSelfContacts(btPersistentManifold* m) {
+  const auto* a = btMultiBodyLinkCollider::upcast(m->getBody0());
+  const auto* b = btMultiBodyLinkCollider::upcast(m->getBody1());
+  if (a == nullptr || b == nullptr || a->m_multiBody != b->m_multiBody) return;
+  for (int i = m->getNumContacts() - 1; i >= 0; --i) {
+    const btManifoldPoint& p = m->getContactPoint(i);
+    if (WitnessOutside(a, p.m_index0, p.getPositionWorldOnA()) > kWitnessTolerance ||
+        WitnessOutside(b, p.m_index1, p.getPositionWorldOnB()) > kWitnessTolerance) {
+      m->removeContactPoint(i);
+    }
+  }
+}
+
+void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
+                  const btDispatcherInfo& info) {
+  btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
+  if (pair.m_algorithm == nullptr) return;
+  btManifoldArray manifolds;
+  pair.m_algorithm->getAllContactManifolds(manifolds);
+  for (int i = 0; i < manifolds.size(); ++i) DropPhantomSelfContacts(manifolds[i]);
+}
 
 }  // namespace
 
@@ -75,6 +145,7 @@ absl::Status PhysicsWorldImpl::Init() {
   collision_config_->setConvexConvexMultipointIterations(3, 3);
   collision_config_->setPlaneConvexMultipointIterations(3, 3);
   dispatcher_ = std::make_unique<btCollisionDispatcher>(collision_config_.get());
+  dispatcher_->setNearCallback(&NearCallback);
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   solver_ = std::make_unique<btMultiBodyConstraintSolver>();
   world_ = std::make_unique<CellDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
