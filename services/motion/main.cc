@@ -45,6 +45,10 @@ void AddOptions(common::ConfigSchema& schema) {
       .Double("sample_dt", d.sample_dt, 0.001, 0.1, "time between trajectory points, s")
       .Int("path_restarts", d.path_restarts, 0, 20,
            "extra searches for free segments with corners; the fastest path is kept")
+      .Double("carry_velocity_scaling", d.carry_velocity_scaling, 0.01, 1,
+              "joint velocity limits of PlanPick's lift and transfer (part in hand), fraction")
+      .Double("carry_acceleration_scaling", d.carry_acceleration_scaling, 0.01, 1,
+              "joint acceleration and jerk limits of PlanPick's lift and transfer, fraction")
       .Int("ik_restarts", d.ik_restarts, 0, 10000,
            "random IK restarts per target for requests with restarts 0")
       .Double("cartesian.max_step", d.cartesian.max_step, 1e-4, 0.05,
@@ -79,6 +83,8 @@ MotionPlannerConfig ConfigFrom(const common::Config& config) {
   c.sample_dt = config.GetDouble("sample_dt");
   c.ik_restarts = static_cast<uint32_t>(config.GetInt("ik_restarts"));
   c.path_restarts = static_cast<int>(config.GetInt("path_restarts"));
+  c.carry_velocity_scaling = config.GetDouble("carry_velocity_scaling");
+  c.carry_acceleration_scaling = config.GetDouble("carry_acceleration_scaling");
   c.cartesian.max_step = config.GetDouble("cartesian.max_step");
   c.cartesian.max_rotation_step = config.GetDouble("cartesian.max_rotation_step");
   c.cartesian.min_manipulability = config.GetDouble("cartesian.min_manipulability");

@@ -29,6 +29,7 @@ constexpr uint64_t kSeed = 21;
 struct Setup {
   std::unique_ptr<SceneSource> source;
   std::unique_ptr<motion::MotionPlanner> planner;
+  std::unique_ptr<motion::MotionPlanner> gentle;  ///< carry scaling as config/motion.yaml
   const model::PartType* bracket = nullptr;
   const model::GraspAnnotation* annotation = nullptr;
 };
@@ -49,6 +50,11 @@ Setup& Shared() {
     auto planner = motion::MotionPlanner::Create(config);
     if (!planner.ok()) return setup;
     setup->planner = std::move(*planner);
+    config.carry_velocity_scaling = 0.6;
+    config.carry_acceleration_scaling = 0.25;
+    auto gentle = motion::MotionPlanner::Create(config);
+    if (!gentle.ok()) return setup;
+    setup->gentle = std::move(*gentle);
     setup->bracket = setup->source->sim().parts().Find("bracket");
     for (const model::GraspAnnotation& g : setup->bracket->grasps) {
       if (g.name == "boss_top_across") setup->annotation = &g;
@@ -170,6 +176,39 @@ TEST_F(GraspHarnessTest, AnnotatedGraspAtTruePoseIsHeldThroughTransfer) {
   EXPECT_TRUE(result->new_collisions.empty());
   ASSERT_GE(result->segments.size(), 6u);
   EXPECT_EQ(result->segments.back().name, "transfer");
+}
+
+// PlanPick's carry scaling: the same pick planned with the lift and the transfer at 0.6 of the
+// velocity and 0.25 of the acceleration limits takes longer to carry and still holds the part;
+// the approach (empty jaws) keeps the full limits.
+TEST_F(GraspHarnessTest, CarryScalingSlowsOnlyTheSegmentsWithThePartInHand) {
+  auto seconds = [](const ExecResult& r, const std::string& name) {
+    for (const SegmentRun& run : r.segments) {
+      if (run.name == name) return run.sim_s;
+    }
+    return -1.0;
+  };
+  int index = -1;
+  std::optional<Picked> fast = FindScene(&index);
+  ASSERT_TRUE(fast.has_value());
+  const Eigen::Vector3d p_B = fast->scene.parts[fast->part].X_BP.translation();
+  auto full = ExecuteGrasp(Shared().source->sim(), *Shared().planner, fast->grasp, p_B, fast->exec,
+                           Options());
+  std::optional<Picked> again = FindScene(&index);  // the same scene, made again
+  ASSERT_TRUE(again.has_value());
+  auto gentle = ExecuteGrasp(Shared().source->sim(), *Shared().gentle, again->grasp, p_B,
+                             again->exec, Options());
+  ASSERT_TRUE(full.ok() && gentle.ok());
+  ASSERT_EQ(full->failure, Failure::kNone) << full->reason;
+  ASSERT_EQ(gentle->failure, Failure::kNone) << gentle->reason;
+  std::printf(
+      "full limits: lift %.2f s, transfer %.2f s; carry scaling: lift %.2f s, transfer "
+      "%.2f s\n",
+      seconds(*full, "lift"), seconds(*full, "transfer"), seconds(*gentle, "lift"),
+      seconds(*gentle, "transfer"));
+  EXPECT_GT(seconds(*gentle, "lift"), 1.2 * seconds(*full, "lift"));
+  EXPECT_GT(seconds(*gentle, "transfer"), 1.2 * seconds(*full, "transfer"));
+  EXPECT_NEAR(seconds(*gentle, "approach"), seconds(*full, "approach"), 0.05);
 }
 
 TEST_F(GraspHarnessTest, GraspSixCentimetresOffThePartIsNotHeld) {

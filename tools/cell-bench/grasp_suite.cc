@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "absl/strings/str_format.h"
 #include "services/common/core/status_macros.h"
@@ -135,6 +136,8 @@ class GraspBench {
   std::unique_ptr<grasp::GraspPlanner> planner_;
   grasp::Gripper gripper_;
   const model::PartType* bracket_ = nullptr;
+  /// The tcp's orientation at --transfer-pose (the slip check carries the part there).
+  std::optional<Eigen::Matrix3d> R_B_T_carry_;
 };
 
 absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOptions& o,
@@ -159,6 +162,8 @@ absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOption
   mc.parts_path = o.root + "/sim/assets/parts";
   mc.seed = seed == 0 ? 1 : seed;
   mc.path_restarts = 3;  // as config/motion.yaml
+  mc.carry_velocity_scaling = 0.6;
+  mc.carry_acceleration_scaling = 0.25;
   CELL_ASSIGN_OR_RETURN(b->motion_, motion::MotionPlanner::Create(mc));
   CELL_ASSIGN_OR_RETURN(b->gripper_, grasp::GripperFromRobot(sim.robot()));
   grasp::GraspPlannerConfig gc;
@@ -166,6 +171,14 @@ absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOption
   gc.model_cache_dir = o.grasp_cache_dir;
   gc.grippers[b->gripper_.name] = b->gripper_;
   CELL_ASSIGN_OR_RETURN(b->planner_, grasp::GraspPlanner::Create(gc, sim.cell()));
+  const auto pose = sim.robot().named_poses().find(o.transfer_pose);
+  if (pose == sim.robot().named_poses().end()) {
+    return absl::InvalidArgumentError("--transfer-pose '" + o.transfer_pose +
+                                      "' is not a named pose of limits.yaml");
+  }
+  CELL_ASSIGN_OR_RETURN(const Eigen::Isometry3d X_B_T_carry,
+                        sim.robot().ForwardKinematics(pose->second, "tcp"));
+  b->R_B_T_carry_ = X_B_T_carry.linear();
   return b;
 }
 
@@ -177,6 +190,7 @@ absl::StatusOr<bool> GraspBench::Plan(const Seen& seen, MotionReachability& reac
   in.gripper = gripper_;
   in.bin = seen.bin;
   in.reachability = &reach;
+  in.R_B_T_carry = R_B_T_carry_;
   in.max_rejected_reported = static_cast<uint32_t>(std::max(0, o_.rejected));
   if (warm_up) (void)planner_->PlanGrasps(in);  // first-touch allocations, caches
   reach.ResetStats();

@@ -109,6 +109,10 @@ struct PlanGraspsIn {
   bool model_free_fallback = true;
   double approach_distance = 0.0;  ///< 0: configured
   double lift_height = 0.0;        ///< 0: configured
+  /// The tcp's orientation in B in the carry posture the part is taken to after the lift (the
+  /// transfer's goal): the slip check follows the hand there (CheckSlipCarried). None: the
+  /// grasp's orientation only.
+  std::optional<Eigen::Matrix3d> R_B_T_carry;
   uint32_t max_rejected_reported = 20;
   Reachability* reachability = nullptr;  ///< null: skipped (reachability terms 0)
   std::function<bool()> stop;            ///< deadline: true stops the search

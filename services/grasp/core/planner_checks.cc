@@ -59,7 +59,7 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     s.friction = in.gripper.friction_coefficient > 0 ? in.gripper.friction_coefficient
                                                      : part->second.friction;
     s.patch_radius = c.contact.patch_radius;
-    const SlipResult slip = CheckSlip(s);
+    const SlipResult slip = CheckSlipCarried(s, c.X_B_T_grasp.linear(), in.R_B_T_carry);
     if (slip.rejection != Rejection::kNone) {
       work.Reject(std::move(c), slip.rejection, slip.detail);
       return false;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "Eigen/Geometry"
 #include "absl/strings/str_format.h"
 
 namespace cell::grasp {
@@ -13,6 +14,11 @@ namespace {
 double Ratio(double load, double limit) {
   if (limit > 0) return load / limit;
   return load > 0 ? std::numeric_limits<double>::infinity() : 0.0;
+}
+
+// The larger of the two load ratios (unclamped, unlike the margin).
+double LoadRatio(const SlipResult& r) {
+  return std::max(Ratio(r.torque, r.torque_limit), Ratio(r.force, r.force_limit));
 }
 
 }  // namespace
@@ -44,6 +50,32 @@ SlipResult CheckSlip(const SlipInput& in) {
             : absl::StrFormat("slip force %.1f N > %.1f N", out.force, out.force_limit);
   }
   return out;
+}
+
+SlipResult CheckSlipCarried(const SlipInput& at_grasp, const Eigen::Matrix3d& R_B_T_grasp,
+                            const std::optional<Eigen::Matrix3d>& R_B_T_carry, int samples) {
+  SlipResult worst = CheckSlip(at_grasp);
+  if (!R_B_T_carry.has_value() || samples < 2) return worst;
+  const Eigen::Quaterniond q0(R_B_T_grasp);
+  const Eigen::Quaterniond q1(*R_B_T_carry);
+  const Eigen::Vector3d r = at_grasp.p_B_com - at_grasp.p_B_contact_mid;
+  for (int k = 1; k < samples; ++k) {
+    const double t = static_cast<double>(k) / (samples - 1);
+    // The hand's turn from the grasp's orientation; part and jaws turn with it.
+    const Eigen::Matrix3d turn = (q0.slerp(t, q1) * q0.inverse()).toRotationMatrix();
+    SlipInput s = at_grasp;
+    s.p_B_com = at_grasp.p_B_contact_mid + turn * r;
+    s.closing_axis_B = turn * at_grasp.closing_axis_B;
+    SlipResult here = CheckSlip(s);
+    if (LoadRatio(here) > LoadRatio(worst)) {
+      if (!here.detail.empty()) {
+        here.detail += absl::StrFormat(" with the hand turned %.0f° towards the carry posture",
+                                       Eigen::AngleAxisd(turn).angle() * 180.0 / M_PI);
+      }
+      worst = here;
+    }
+  }
+  return worst;
 }
 
 }  // namespace cell::grasp

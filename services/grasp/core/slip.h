@@ -18,6 +18,8 @@
 //  - The two ratios are checked separately (not the coupled limit surface, Howe & Cutkosky
 //    1996, which is somewhat stricter when both are large); margin = 1 - max(ratio).
 // Thread safety: a pure function.
+#include <optional>
+
 #include "services/grasp/core/grasp_types.h"
 
 namespace cell::grasp {
@@ -49,6 +51,16 @@ struct SlipResult {
 /// detail names the failing ratio: "slip torque 1.90 N·m > 1.20 N·m" or
 /// "slip force 30.1 N > 21.6 N".
 SlipResult CheckSlip(const SlipInput& in);
+
+/// CheckSlip over the carry: the part held as at the grasp (hand orientation R_B_T_grasp) and
+/// turned with the hand towards the carry posture's orientation R_B_T_carry (the transfer's
+/// goal): gravity keeps pointing down while the lever and the closing axis turn, so a grasp that
+/// hangs its weight straight below the jaws at the grasp may twist in them once carried.
+/// `samples` orientations along the rotation from the grasp's to the carry's (both ends
+/// included); the worst one is returned, its detail saying how far the hand had turned. Without
+/// a carry orientation: CheckSlip(at_grasp).
+SlipResult CheckSlipCarried(const SlipInput& at_grasp, const Eigen::Matrix3d& R_B_T_grasp,
+                            const std::optional<Eigen::Matrix3d>& R_B_T_carry, int samples = 5);
 
 constexpr double kGravity = 9.81;  ///< m/s², along -z of B
 

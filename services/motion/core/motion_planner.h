@@ -324,6 +324,12 @@ struct MotionPlannerConfig {
   /// Extra searches (other seeds) for free segments whose path has corners; the fastest
   /// time-parameterized one is kept. Cycle time against planning time; 0 = first path.
   int path_restarts = 0;
+  /// PlanPick's lift and transfer carry a part held by friction: their joint velocity limits
+  /// are scaled by this, acceleration and jerk limits by carry_acceleration_scaling (1: as the
+  /// other segments). At full limits the transfer swung the hand at 7 m/s² and 23 rad/s², and
+  /// parts twisted out of the jaws; grasp planning's slip check assumes 2 m/s².
+  double carry_velocity_scaling = 1.0;
+  double carry_acceleration_scaling = 1.0;
 };
 
 class MotionPlanner {

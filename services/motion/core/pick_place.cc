@@ -94,6 +94,12 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
   CELL_ASSIGN_OR_RETURN(Problem descend, internal::WithScene(impl, problem, descend_in));
   CELL_ASSIGN_OR_RETURN(Problem lift, internal::WithScene(impl, problem, lift_in));
   CELL_ASSIGN_OR_RETURN(Problem carry, internal::WithScene(impl, problem, carry_in));
+  // The part hangs in the jaws by friction from the lift on: gentler limits (config).
+  for (Problem* p : {&lift, &carry}) {
+    p->limits.velocity *= impl.config.carry_velocity_scaling;
+    p->limits.acceleration *= impl.config.carry_acceleration_scaling;
+    p->limits.jerk *= impl.config.carry_acceleration_scaling;
+  }
 
   Plan plan;
   plan.timing.setup_s = internal::Since(problem.t0);

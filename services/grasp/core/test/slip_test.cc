@@ -151,3 +151,38 @@ TEST(SlipModelTest, LeversLimitsAndTheLoadAlongTheAxis) {
 
 }  // namespace
 }  // namespace cell::grasp
+
+namespace cell::grasp {
+namespace {
+
+// Straight below the jaws at the grasp, the part hangs without torque; carried with the hand
+// pitched 90° about the axis across the jaws' plane, the same lever is horizontal: m g d.
+TEST(SlipModelTest, CarriedWithTheHandTurnedTheHangingPartTwists) {
+  SlipInput in;
+  in.mass = 2.0;
+  in.grip_force = 100.0;
+  in.friction = 0.5;
+  in.patch_radius = 0.01;
+  in.transfer_acceleration = 0.0;
+  in.closing_axis_B = Eigen::Vector3d::UnitY();
+  in.p_B_com = Eigen::Vector3d(0, 0, -0.05);
+  const Eigen::Matrix3d R_grasp = Eigen::Matrix3d::Identity();
+  EXPECT_EQ(CheckSlipCarried(in, R_grasp, std::nullopt).rejection, Rejection::kNone);
+  // Turned about the closing axis (y): the lever swings from below to beside the axis.
+  const Eigen::Matrix3d R_carry = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).matrix();
+  const SlipResult carried = CheckSlipCarried(in, R_grasp, R_carry);
+  EXPECT_NEAR(carried.torque, 2.0 * kGravity * 0.05, 1e-9);  // at the carry orientation
+  EXPECT_EQ(carried.rejection, Rejection::kSlipTorque);
+  EXPECT_THAT(carried.detail, HasSubstr("turned 90° towards the carry posture"));
+  // Turned about the vertical: gravity's lever stays where it was.
+  const Eigen::Matrix3d R_yaw = Eigen::AngleAxisd(1.2, Eigen::Vector3d::UnitZ()).matrix();
+  const SlipResult yawed = CheckSlipCarried(in, R_grasp, R_yaw);
+  EXPECT_EQ(yawed.rejection, Rejection::kNone);
+  EXPECT_NEAR(yawed.torque, 0.0, 1e-9);
+  // Half-way turns count too: the worst orientation wins, here the last.
+  in.p_B_com = Eigen::Vector3d(0.01, 0, -0.05);
+  EXPECT_GE(CheckSlipCarried(in, R_grasp, R_carry).torque, CheckSlip(in).torque);
+}
+
+}  // namespace
+}  // namespace cell::grasp
