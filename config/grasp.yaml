@@ -11,6 +11,8 @@ parts_dir: ../sim/assets/parts        # grasp annotations, meshes, masses, fixtu
 cell: ../sim/assets/cell/cell.yaml    # fixture, conveyor, stations
 urdf: ../sim/assets/robot/humanoid.urdf   # the robot's own gripper is read from it
 limits: ../sim/assets/robot/limits.yaml
+carry_pose: bin_view                  # where the part goes after the lift: the slip check
+                                      # follows the hand there
 gripper_name: parallel_90             # its gripper_id in requests
 gripper_flange_link: arm_link_7
 gripper_tcp_link: tcp

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -43,6 +44,11 @@ void AddModelOptions(common::ConfigSchema& s) {
       .Path("cell", "", "cell description (sim/assets/cell/cell.yaml): fixture, conveyor, stations")
       .Path("urdf", "", "robot URDF (sim/assets/robot/humanoid.urdf): the gripper's geometry")
       .Path("limits", "", "companion limits file of the URDF", /*allow_empty=*/true)
+      .String("carry_pose", "bin_view",
+              "named pose of the limits file the part is carried to after the lift (the slip "
+              "check follows the hand there; a request's carry_posture overrides joints); "
+              "empty = the grasp's orientation only",
+              /*allow_empty=*/true)
       .String("gripper_name", "parallel_90", "gripper_id of the robot's own gripper",
               /*allow_empty=*/false)
       .String("gripper_flange_link", "arm_link_7", "URDF link the gripper is mounted on")
@@ -313,6 +319,16 @@ class GraspServiceImpl final : public common::ServiceImpl {
         model::RobotModel::Load(config.GetString("urdf"), config.GetString("limits"));
     if (!robot.ok()) return KeyError("urdf", robot.status());
     CELL_RETURN_IF_ERROR(AddGrippers(config, *robot, &impl->config_));
+    const std::string carry = config.GetString("carry_pose");
+    if (!carry.empty()) {
+      const auto pose = robot->named_poses().find(carry);
+      if (pose == robot->named_poses().end()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "carry_pose: '", carry, "' is not a named pose of ", config.GetString("limits")));
+      }
+      impl->carry_default_ = pose->second;
+    }
+    impl->robot_ = std::make_unique<model::RobotModel>(std::move(*robot));
     absl::StatusOr<model::CellDescription> cell =
         model::LoadCellDescription(config.GetString("cell"));
     if (!cell.ok()) return KeyError("cell", cell.status());
@@ -348,7 +364,7 @@ class GraspServiceImpl final : public common::ServiceImpl {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
         (*planner)->parts().parts().size(), config_.grippers.size(), grasps,
         config_.model_cache_dir.empty() ? "off" : config_.model_cache_dir);
-    service_->Attach(std::move(*planner), std::move(cell_));
+    service_->Attach(std::move(*planner), std::move(cell_), std::move(robot_), carry_default_);
     return absl::OkStatus();
   }
 
@@ -358,6 +374,8 @@ class GraspServiceImpl final : public common::ServiceImpl {
   std::shared_ptr<prometheus::Registry> registry_;  // the metrics' registry, kept alive
   GraspPlannerConfig config_;
   std::unique_ptr<model::CellDescription> cell_;
+  std::unique_ptr<model::RobotModel> robot_;
+  std::optional<Eigen::VectorXd> carry_default_;
   std::unique_ptr<GraspService> service_;
 };
 

@@ -39,6 +39,7 @@
 #include "cell/perception/v1/detection.pb.h"
 #include "services/common/model/cell_description.h"
 #include "services/common/model/part_library.h"
+#include "services/common/model/robot_model.h"
 #include "services/grasp/core/grasp_types.h"
 #include "services/grasp/core/placement.h"
 #include "services/grasp/core/planner.h"
@@ -60,7 +61,18 @@ struct ConvertContext {
   const model::PartLibrary* parts = nullptr;                 ///< required
   const std::map<std::string, Gripper>* grippers = nullptr;  ///< configured, by name; may be null
   const model::CellDescription* cell = nullptr;  ///< stations and fixture; null: not checked
+  /// The robot (forward kinematics of the carry posture) and the configured carry posture
+  /// (actuated order); null: no carry orientation for the slip check.
+  const model::RobotModel* robot = nullptr;
+  const Eigen::VectorXd* carry_default = nullptr;
 };
+
+/// The tcp's orientation in the carry posture: the configured one (context.carry_default)
+/// with the request's carry_posture joints (by name) over it, by the robot's forward
+/// kinematics; none without a robot or a posture. INVALID_ARGUMENT naming
+/// carry_posture.names[i] for a joint the robot does not have.
+absl::StatusOr<std::optional<Eigen::Matrix3d>> CarryOrientation(
+    const common::v1::JointState& posture, const ConvertContext& context);
 
 // --- Geometry -------------------------------------------------------------------------------
 

@@ -1,4 +1,6 @@
 // Conversions of convert.h for the PlanGrasps and PlanPlacement requests.
+#include <algorithm>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -115,8 +117,32 @@ absl::StatusOr<PlanGraspsIn> PlanGraspsFromProto(const v1::PlanGraspsRequest& re
   CELL_RETURN_IF_ERROR(CheckStation(request.station_id(), context));
   CELL_RETURN_IF_ERROR(CheckJointState(request.start(), "start"));
   CELL_RETURN_IF_ERROR(CheckJointState(request.carry_posture(), "carry_posture"));
+  CELL_ASSIGN_OR_RETURN(out.R_B_T_carry, CarryOrientation(request.carry_posture(), context));
   CELL_RETURN_IF_ERROR(CheckScene(request.scene(), !request.options().skip_reachability(), true));
   return out;
+}
+
+absl::StatusOr<std::optional<Eigen::Matrix3d>> CarryOrientation(
+    const common::v1::JointState& posture, const ConvertContext& context) {
+  if (context.robot == nullptr) return std::optional<Eigen::Matrix3d>();
+  const std::vector<std::string>& joints = context.robot->actuated_joints();
+  if (context.carry_default == nullptr && posture.names_size() == 0) {
+    return std::optional<Eigen::Matrix3d>();
+  }
+  Eigen::VectorXd q = context.carry_default != nullptr
+                          ? *context.carry_default
+                          : Eigen::VectorXd::Zero(static_cast<int>(joints.size()));
+  for (int i = 0; i < posture.names_size(); ++i) {
+    const auto it = std::find(joints.begin(), joints.end(), posture.names(i));
+    if (it == joints.end()) {
+      return absl::InvalidArgumentError(absl::StrCat(At("carry_posture.names", i), " = '",
+                                                     posture.names(i),
+                                                     "' is not an actuated joint of the robot"));
+    }
+    q[static_cast<int>(it - joints.begin())] = posture.positions(i);
+  }
+  CELL_ASSIGN_OR_RETURN(const Eigen::Isometry3d X_B_T, context.robot->ForwardKinematics(q, "tcp"));
+  return std::optional<Eigen::Matrix3d>(X_B_T.linear());
 }
 
 absl::StatusOr<GraspPlanner::PlacementIn> PlanPlacementFromProto(

@@ -61,11 +61,15 @@ GraspService::GraspService(prometheus::Registry& registry, GraspServiceOptions o
       metrics_(registry) {}
 
 void GraspService::Attach(std::unique_ptr<GraspPlanner> planner,
-                          std::unique_ptr<model::CellDescription> cell) {
+                          std::unique_ptr<model::CellDescription> cell,
+                          std::unique_ptr<model::RobotModel> robot,
+                          std::optional<Eigen::VectorXd> carry_default) {
   CELL_DEMAND(planner != nullptr && loaded_.load() == nullptr);
   owned_ = std::make_unique<Loaded>();
   owned_->planner = std::move(planner);
   owned_->cell = std::move(cell);
+  owned_->robot = std::move(robot);
+  owned_->carry_default = std::move(carry_default);
   loaded_.store(owned_.get());
 }
 
@@ -79,7 +83,8 @@ absl::StatusOr<const GraspService::Loaded*> GraspService::Get() const {
 }
 
 ConvertContext GraspService::Context(const Loaded& loaded) const {
-  return {&loaded.planner->parts(), &loaded.planner->config().grippers, loaded.cell.get()};
+  return {&loaded.planner->parts(), &loaded.planner->config().grippers, loaded.cell.get(),
+          loaded.robot.get(), loaded.carry_default ? &*loaded.carry_default : nullptr};
 }
 
 Clock::time_point GraspService::MotionDeadline(const grpc::ServerContext* context) const {

@@ -25,6 +25,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -54,8 +55,12 @@ class GraspService final : public v1::GraspPlanner::Service {
   /// until Attach().
   GraspService(prometheus::Registry& registry, GraspServiceOptions options);
 
-  /// Takes the loaded planner and the cell description it was built with (once).
-  void Attach(std::unique_ptr<GraspPlanner> planner, std::unique_ptr<model::CellDescription> cell);
+  /// Takes the loaded planner and the cell description it was built with (once), and
+  /// optionally the robot with its configured carry posture (actuated order): the slip check
+  /// then follows the hand to the carry posture (CarryOrientation).
+  void Attach(std::unique_ptr<GraspPlanner> planner, std::unique_ptr<model::CellDescription> cell,
+              std::unique_ptr<model::RobotModel> robot = nullptr,
+              std::optional<Eigen::VectorXd> carry_default = std::nullopt);
 
   grpc::Status PlanGrasps(grpc::ServerContext* context, const v1::PlanGraspsRequest* request,
                           v1::PlanGraspsResponse* response) override;
@@ -69,6 +74,8 @@ class GraspService final : public v1::GraspPlanner::Service {
   struct Loaded {
     std::unique_ptr<GraspPlanner> planner;
     std::unique_ptr<model::CellDescription> cell;
+    std::unique_ptr<model::RobotModel> robot;
+    std::optional<Eigen::VectorXd> carry_default;
   };
   /// The loaded planner; UNAVAILABLE while the service loads.
   absl::StatusOr<const Loaded*> Get() const;

@@ -216,6 +216,37 @@ TEST_F(PlanGraspsConvertTest, WithoutReachabilityTheSceneIsNotNeeded) {
   EXPECT_TRUE(PlanGraspsFromProto(request, M().Context()).ok());
 }
 
+// The carry orientation the slip check follows: the configured carry posture by forward
+// kinematics, the request's carry_posture joints over it; an unknown joint is refused by name.
+TEST_F(PlanGraspsConvertTest, TheCarryPostureBecomesTheTcpOrientationAtTheTransfer) {
+  const model::RobotModel& robot = *M().robot;
+  const Eigen::VectorXd view = robot.named_poses().at("bin_view");
+  ConvertContext context = M().Context();
+  gpb::PlanGraspsRequest request = GoodGraspsRequest();
+  auto none = PlanGraspsFromProto(request, context);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_FALSE(none->R_B_T_carry.has_value());  // no robot: no carry check
+  context.robot = &robot;
+  context.carry_default = &view;
+  auto in = PlanGraspsFromProto(request, context);
+  ASSERT_TRUE(in.ok()) << in.status();
+  ASSERT_TRUE(in->R_B_T_carry.has_value());
+  EXPECT_TRUE(in->R_B_T_carry->isApprox(robot.ForwardKinematics(view, "tcp")->linear(), 1e-12));
+  // One joint of the request over the configured posture.
+  request.mutable_carry_posture()->add_names("arm_joint_7");
+  request.mutable_carry_posture()->add_positions(view[7] - 0.5);
+  Eigen::VectorXd turned = view;
+  turned[7] -= 0.5;
+  ASSERT_EQ(robot.actuated_joints()[7], "arm_joint_7");
+  in = PlanGraspsFromProto(request, context);
+  ASSERT_TRUE(in.ok()) << in.status();
+  EXPECT_TRUE(in->R_B_T_carry->isApprox(robot.ForwardKinematics(turned, "tcp")->linear(), 1e-12));
+  request.mutable_carry_posture()->set_names(0, "elbow_x");
+  in = PlanGraspsFromProto(request, context);
+  EXPECT_EQ(in.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(in.status().message(), HasSubstr("carry_posture.names[0] = 'elbow_x'"));
+}
+
 TEST_F(PlanGraspsConvertTest, WithoutModelFreeFallbackTheCloudMayBeEmpty) {
   gpb::PlanGraspsRequest request = GoodGraspsRequest();
   request.clear_scene_cloud();
