@@ -23,7 +23,7 @@ sample_dt: 0.008                 # time between trajectory points, s
 ik_restarts: 16                  # random IK restarts per target
 path_restarts: 3                 # extra searches for paths with corners (cycle time over ~50 ms)
 carry_velocity_scaling: 0.6      # PlanPick's lift and transfer (a part held by friction)
-carry_acceleration_scaling: 0.25 #   keep the hand near the grasp planner's 2 m/s² slip budget
+carry_acceleration_scaling: 0.25 #   the hand peaks near 2.5 m/s² (7 at full limits; slip check: 2)
 cartesian:
   max_step: 0.002                # TCP translation between interpolated poses, m
   max_rotation_step: 0.02        # TCP rotation between interpolated poses, rad

@@ -302,6 +302,7 @@ GraspServiceOptions ServiceOptionsFrom(const common::Config& c) {
   r.occupancy_resolution = c.GetDouble("occupancy_resolution");
   s.motion_timeout = std::chrono::milliseconds(
       static_cast<int64_t>(std::max(1.0, 1e3 * c.GetDouble("motion_timeout_s"))));
+  s.tcp_link = c.GetString("gripper_tcp_link");
   return s;
 }
 
@@ -319,12 +320,18 @@ class GraspServiceImpl final : public common::ServiceImpl {
         model::RobotModel::Load(config.GetString("urdf"), config.GetString("limits"));
     if (!robot.ok()) return KeyError("urdf", robot.status());
     CELL_RETURN_IF_ERROR(AddGrippers(config, *robot, &impl->config_));
+    // The carry posture the slip check follows (a named pose of the limits file; without one,
+    // a request's carry_posture over its start state).
     const std::string carry = config.GetString("carry_pose");
-    if (!carry.empty()) {
+    if (!carry.empty() && !config.GetString("limits").empty()) {
       const auto pose = robot->named_poses().find(carry);
       if (pose == robot->named_poses().end()) {
         return absl::InvalidArgumentError(absl::StrCat(
             "carry_pose: '", carry, "' is not a named pose of ", config.GetString("limits")));
+      }
+      const std::string tcp = config.GetString("gripper_tcp_link");
+      if (absl::Status fk = robot->ForwardKinematics(pose->second, tcp).status(); !fk.ok()) {
+        return KeyError("gripper_tcp_link", fk);
       }
       impl->carry_default_ = pose->second;
     }

@@ -119,8 +119,10 @@ class RobotSim {
   /// still again (or kShakeMaxSettle passes). INVALID_ARGUMENT naming the parameter out of
   /// range; FAILED_PRECONDITION in a safety stop, while the robot moves (trajectory or walk),
   /// or while it reaches into the bin (the tcp within 10 cm above its rim, or a robot body
-  /// touching the bin or a part in it): nothing moves then. DEADLINE_EXCEEDED when `stop` ends the
-  /// wait (the shake itself runs to its end: the bin comes back to rest).
+  /// touching the bin or a part in it): nothing moves then. While the bin shakes, trajectories,
+  /// walks and arm teleports are refused (FAILED_PRECONDITION "the bin is shaking").
+  /// DEADLINE_EXCEEDED when `stop` ends the wait (the shake runs on to its end as the simulation
+  /// steps); ABORTED when a Reset comes during it.
   absl::StatusOr<ShakeResult> ShakeBin(const ShakeParams& params, const StopPredicate& stop);
 
   SafetySnapshot Safety() const;

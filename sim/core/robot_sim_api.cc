@@ -101,6 +101,7 @@ absl::StatusOr<std::string> RobotSim::StartTrajectory(const JointTrajectory& tra
   if (walk_ != nullptr && walk_->active) {
     return absl::FailedPreconditionError("the robot is walking");
   }
+  if (shaker_.active()) return absl::FailedPreconditionError("the bin is shaking");
   const Eigen::VectorXd q = world_->JointPositions();
   const double tolerance =
       options.start_tolerance > 0 ? options.start_tolerance : options_.start_tolerance;

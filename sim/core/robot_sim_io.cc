@@ -105,6 +105,7 @@ absl::StatusOr<WalkResult> RobotSim::Walk(const std::string& station_name, doubl
         absl::StrCat("trajectory '", trajectory_->id, "' is running: the arm must be still"));
   }
   if (retreating_) return absl::FailedPreconditionError("the robot is retreating");
+  if (shaker_.active()) return absl::FailedPreconditionError("the bin is shaking");
   if (walk_ == nullptr) walk_ = std::make_unique<WalkState>();
   WalkState& w = *walk_;
   w.active = true;
@@ -233,8 +234,8 @@ absl::Status RobotSim::TeleportArm(const Eigen::VectorXd& q) {
     }
   }
   std::lock_guard<std::mutex> lock(mu_);
-  if (trajectory_ != nullptr || (walk_ != nullptr && walk_->active)) {
-    return absl::FailedPreconditionError("the robot is moving");
+  if (trajectory_ != nullptr || (walk_ != nullptr && walk_->active) || shaker_.active()) {
+    return absl::FailedPreconditionError("the robot is moving or the bin is shaking");
   }
   world_->SetJointState(q);
   q_hold_ = q;

@@ -66,7 +66,10 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
   ShakeResult result;
   const double t0 = world_->time();
   shaker_.Start(params, t0);
-  auto wait = [&]() {
+  // The lock is released while waiting: a Reset meanwhile builds a new world (and a new,
+  // resting bin), which ends this call.
+  const PhysicsWorld* world = world_.get();
+  auto wait = [&]() -> absl::Status {
     if (!options_.start_thread) {
       lock.unlock();
       AdvanceForTest(0.02);
@@ -74,10 +77,13 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
     } else {
       progress_cv_.wait_for(lock, std::chrono::milliseconds(20));
     }
+    if (world_.get() != world)
+      return absl::AbortedError("the simulation was reset during the shake");
+    return absl::OkStatus();
   };
   while (shaker_.active()) {
     if (stop()) return absl::DeadlineExceededError("shake call ended before the bin came to rest");
-    wait();
+    CELL_RETURN_IF_ERROR(wait());
   }
   result.shake_s = world_->time() - t0;
   const double t1 = world_->time();
@@ -99,7 +105,7 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
       return result;
     }
     if (stop()) return absl::DeadlineExceededError("shake call ended before the parts settled");
-    wait();
+    CELL_RETURN_IF_ERROR(wait());
   }
 }
 

@@ -200,6 +200,7 @@ absl::StatusOr<bool> GraspBench::Plan(const Seen& seen, MotionReachability& reac
   row.plan_ms_looks.push_back(row.plan_ms);
   if (!out.ok()) return out.status();
   row.reach_ms = reach.stats().seconds * 1e3;
+  row.reach_ms_looks.push_back(row.reach_ms);
   row.reach_calls = reach.stats().ik_calls;
   row.generated = out->candidates_generated;
   row.returned = static_cast<uint32_t>(out->grasps.size());
@@ -229,9 +230,18 @@ absl::StatusOr<Row> GraspBench::RunScene(int index) {
   // NO_GRASP is the supervisor's cue to shake the bin and look again (architecture.md §6):
   // up to --max-shakes times, then the scene counts as failed.
   for (;;) {
+    // Every look starts its own record; only the latencies of every call and the rejection
+    // counts add up over the looks.
     row.failure = Failure::kNone;
     row.reason.clear();
     row.rejected.clear();
+    row.plan_ms = -1.0;
+    row.reach_ms = 0.0;
+    row.reach_calls = 0;
+    row.generated = row.returned = 0;
+    row.stages.clear();
+    row.grasp_name.clear();
+    row.grasp_score = 0.0;
     CELL_ASSIGN_OR_RETURN(const bool executed, RunLook(scene, row));
     if (executed || row.shakes >= o_.max_shakes) return row;
     sim::RobotSim::ShakeResult shake;
@@ -419,9 +429,10 @@ SuiteRun AddGraspSuite(CLI::App& suite) {
       "with PlanPick (transfer to --transfer-pose), run in the simulator and held --hold-s; "
       "success = the simulator's truth has the detected part in the gripper after the lift, the "
       "transfer and the hold, and no robot contact. Keys: scenes, grasp_success_rate, "
-      "time_ms_p50/p95 (PlanGrasps wall, every look), reachability_ms_p50/p95, "
-      "no_grasp_first_look_rate, shakes_total, "
-      "time_excl_reachability_ms_p50, stage_ms_mean, plan_pick_ms_p50/p95, "
+      "time_ms_p50/p95 (PlanGrasps wall), reachability_ms_p50/p95 and "
+      "time_excl_reachability_ms_p50 over every look's call; candidates and stage times of "
+      "each scene's last look; rejections summed over all looks; "
+      "no_grasp_first_look_rate, shakes_total, stage_ms_mean, plan_pick_ms_p50/p95, "
       "candidates_generated_p50, rejections, failure_kinds, failures, per_scene.");
   return [o](const CommonOptions& c, Report& r) { return RunGrasp(*o, c, r); };
 }

@@ -37,6 +37,7 @@ struct Row {
   double detect_ms = 0.0;
   double plan_ms = -1.0, reach_ms = 0.0;  ///< the last PlanGrasps; -1 when it did not run
   std::vector<double> plan_ms_looks;      ///< every PlanGrasps of the scene (one per look)
+  std::vector<double> reach_ms_looks;     ///< their reachability times
   int shakes = 0;                         ///< bin shakes after NO_GRASP
   double shake_s = 0.0;                   ///< sim seconds of shaking and settling
   int reach_calls = 0;

@@ -24,10 +24,12 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
     first_look_no_grasp += r.shakes > 0 || r.failure == Failure::kNoGrasp;
     shakes += r.shakes;
     plan_ms.insert(plan_ms.end(), r.plan_ms_looks.begin(), r.plan_ms_looks.end());
+    for (size_t k = 0; k < r.plan_ms_looks.size() && k < r.reach_ms_looks.size(); ++k) {
+      reach_ms.push_back(r.reach_ms_looks[k]);
+      excl_ms.push_back(r.plan_ms_looks[k] - r.reach_ms_looks[k]);
+    }
     if (r.plan_ms >= 0) {
       ++planned;
-      reach_ms.push_back(r.reach_ms);
-      excl_ms.push_back(r.plan_ms - r.reach_ms);
       generated.push_back(r.generated);
       returned.push_back(r.returned);
       calls.push_back(r.reach_calls);

@@ -65,14 +65,16 @@ struct ConvertContext {
   /// (actuated order); null: no carry orientation for the slip check.
   const model::RobotModel* robot = nullptr;
   const Eigen::VectorXd* carry_default = nullptr;
+  std::string tcp_link = "tcp";  ///< the gripper's TCP frame in the robot model
 };
 
-/// The tcp's orientation in the carry posture: the configured one (context.carry_default)
-/// with the request's carry_posture joints (by name) over it, by the robot's forward
-/// kinematics; none without a robot or a posture. INVALID_ARGUMENT naming
-/// carry_posture.names[i] for a joint the robot does not have.
+/// The TCP's orientation in the carry posture: the configured one (context.carry_default; else
+/// the request's start state) with the request's carry_posture joints (by name) over it, by the
+/// robot's forward kinematics of context.tcp_link; none without a robot or a posture.
+/// INVALID_ARGUMENT naming carry_posture.names[i] for a joint the robot does not have.
 absl::StatusOr<std::optional<Eigen::Matrix3d>> CarryOrientation(
-    const common::v1::JointState& posture, const ConvertContext& context);
+    const common::v1::JointState& posture, const common::v1::JointState& start,
+    const ConvertContext& context);
 
 // --- Geometry -------------------------------------------------------------------------------
 

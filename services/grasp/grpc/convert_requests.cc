@@ -117,32 +117,46 @@ absl::StatusOr<PlanGraspsIn> PlanGraspsFromProto(const v1::PlanGraspsRequest& re
   CELL_RETURN_IF_ERROR(CheckStation(request.station_id(), context));
   CELL_RETURN_IF_ERROR(CheckJointState(request.start(), "start"));
   CELL_RETURN_IF_ERROR(CheckJointState(request.carry_posture(), "carry_posture"));
-  CELL_ASSIGN_OR_RETURN(out.R_B_T_carry, CarryOrientation(request.carry_posture(), context));
+  CELL_ASSIGN_OR_RETURN(out.R_B_T_carry,
+                        CarryOrientation(request.carry_posture(), request.start(), context));
   CELL_RETURN_IF_ERROR(CheckScene(request.scene(), !request.options().skip_reachability(), true));
   return out;
 }
 
 absl::StatusOr<std::optional<Eigen::Matrix3d>> CarryOrientation(
-    const common::v1::JointState& posture, const ConvertContext& context) {
+    const common::v1::JointState& posture, const common::v1::JointState& start,
+    const ConvertContext& context) {
   if (context.robot == nullptr) return std::optional<Eigen::Matrix3d>();
-  const std::vector<std::string>& joints = context.robot->actuated_joints();
   if (context.carry_default == nullptr && posture.names_size() == 0) {
     return std::optional<Eigen::Matrix3d>();
   }
-  Eigen::VectorXd q = context.carry_default != nullptr
-                          ? *context.carry_default
-                          : Eigen::VectorXd::Zero(static_cast<int>(joints.size()));
+  const std::vector<std::string>& joints = context.robot->actuated_joints();
+  auto index = [&](const std::string& name) -> int {
+    const auto it = std::find(joints.begin(), joints.end(), name);
+    return it == joints.end() ? -1 : static_cast<int>(it - joints.begin());
+  };
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<int>(joints.size()));
+  if (context.carry_default != nullptr) {
+    q = *context.carry_default;
+  } else {
+    for (int i = 0; i < start.names_size() && i < start.positions_size(); ++i) {
+      if (const int k = index(start.names(i)); k >= 0) q[k] = start.positions(i);
+    }
+  }
   for (int i = 0; i < posture.names_size(); ++i) {
-    const auto it = std::find(joints.begin(), joints.end(), posture.names(i));
-    if (it == joints.end()) {
+    const int k = index(posture.names(i));
+    if (k < 0) {
       return absl::InvalidArgumentError(absl::StrCat(At("carry_posture.names", i), " = '",
                                                      posture.names(i),
                                                      "' is not an actuated joint of the robot"));
     }
-    q[static_cast<int>(it - joints.begin())] = posture.positions(i);
+    q[k] = posture.positions(i);
   }
-  CELL_ASSIGN_OR_RETURN(const Eigen::Isometry3d X_B_T, context.robot->ForwardKinematics(q, "tcp"));
-  return std::optional<Eigen::Matrix3d>(X_B_T.linear());
+  absl::StatusOr<Eigen::Isometry3d> X_B_T = context.robot->ForwardKinematics(q, context.tcp_link);
+  if (!X_B_T.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("carry_posture: ", X_B_T.status().message()));
+  }
+  return std::optional<Eigen::Matrix3d>(X_B_T->linear());
 }
 
 absl::StatusOr<GraspPlanner::PlacementIn> PlanPlacementFromProto(

@@ -83,8 +83,10 @@ absl::StatusOr<const GraspService::Loaded*> GraspService::Get() const {
 }
 
 ConvertContext GraspService::Context(const Loaded& loaded) const {
-  return {&loaded.planner->parts(), &loaded.planner->config().grippers, loaded.cell.get(),
-          loaded.robot.get(), loaded.carry_default ? &*loaded.carry_default : nullptr};
+  ConvertContext c{&loaded.planner->parts(), &loaded.planner->config().grippers, loaded.cell.get(),
+                   loaded.robot.get(), loaded.carry_default ? &*loaded.carry_default : nullptr};
+  c.tcp_link = options_.tcp_link;
+  return c;
 }
 
 Clock::time_point GraspService::MotionDeadline(const grpc::ServerContext* context) const {

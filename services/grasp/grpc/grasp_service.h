@@ -46,6 +46,8 @@ struct GraspServiceOptions {
   MotionReachabilityOptions reachability;
   /// Budget of each ComputeIk of a call without a deadline.
   std::chrono::milliseconds motion_timeout{5000};
+  /// The gripper's TCP frame in the robot model (forward kinematics of the carry posture).
+  std::string tcp_link = "tcp";
 };
 
 class GraspService final : public v1::GraspPlanner::Service {

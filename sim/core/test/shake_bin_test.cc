@@ -2,8 +2,11 @@
 // every part stays in the bin, the robot does not move; refused while the robot reaches into
 // the bin or for bad parameters, and then nothing moves.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <thread>
 
+#include "absl/strings/match.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "sim/core/robot_sim.h"
@@ -98,6 +101,38 @@ TEST(ShakeBinTest, RefusedForBadParametersOrAGripperInTheBinAndNothingMoves) {
             .norm(),
         1e-4);
   }
+}
+
+}  // namespace
+}  // namespace cell::sim
+
+namespace cell::sim {
+namespace {
+
+// While the bin shakes, nothing may move the robot (it could be driven into the shaking bin).
+TEST(ShakeBinTest, TheRobotStaysStillWhileTheBinShakes) {
+  auto sim = MakeSim(4);
+  ASSERT_TRUE(sim);
+  ResetCommand r;
+  r.seed = 5;
+  ASSERT_TRUE(sim->Reset(r).ok());
+  const Eigen::VectorXd q = sim->Snapshot().q;
+  std::atomic<bool> done{false};
+  absl::Status shaken;
+  std::thread shaker([&] {
+    shaken = sim->ShakeBin(ShakeParams{}, [] { return false; }).status();
+    done = true;
+  });
+  bool refused = false;
+  while (!done && !refused) {
+    const absl::Status s = sim->TeleportArm(q);
+    refused = s.code() == absl::StatusCode::kFailedPrecondition &&
+              absl::StrContains(s.message(), "the bin is shaking");
+  }
+  shaker.join();
+  EXPECT_TRUE(shaken.ok()) << shaken;
+  EXPECT_TRUE(refused) << "no call was refused while the bin shook";
+  EXPECT_TRUE(sim->TeleportArm(q).ok());  // after the shake
 }
 
 }  // namespace
