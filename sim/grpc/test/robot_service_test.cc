@@ -221,7 +221,13 @@ TEST_F(RobotServiceTest, ACancelledExecuteCallCancelsItsTrajectory) {
                                 [] { return true; });  // a look, no wait
     return p.ok() ? *p : std::nullopt;
   };
-  for (int i = 0; i < 500 && !ended().has_value(); ++i) sim().AdvanceForTest(0.002);
+  // The handler notices the cancellation on its own thread (wall clock): step the sim and give
+  // it time, up to 10 s.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!ended().has_value() && std::chrono::steady_clock::now() < deadline) {
+    sim().AdvanceForTest(0.002);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   ASSERT_TRUE(ended().has_value());
   EXPECT_TRUE(ended()->done);
   EXPECT_EQ(ended()->outcome, ExecutionOutcome::kCancelled);
