@@ -2,11 +2,8 @@
 // every part stays in the bin, the robot does not move; refused while the robot reaches into
 // the bin or for bad parameters, and then nothing moves.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <thread>
 
-#include "absl/strings/match.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "sim/core/robot_sim.h"
@@ -110,6 +107,7 @@ namespace cell::sim {
 namespace {
 
 // While the bin shakes, nothing may move the robot (it could be driven into the shaking bin).
+// A call that stops waiting leaves the shake running: it ends as the simulation steps on.
 TEST(ShakeBinTest, TheRobotStaysStillWhileTheBinShakes) {
   auto sim = MakeSim(4);
   ASSERT_TRUE(sim);
@@ -117,21 +115,14 @@ TEST(ShakeBinTest, TheRobotStaysStillWhileTheBinShakes) {
   r.seed = 5;
   ASSERT_TRUE(sim->Reset(r).ok());
   const Eigen::VectorXd q = sim->Snapshot().q;
-  std::atomic<bool> done{false};
-  absl::Status shaken;
-  std::thread shaker([&] {
-    shaken = sim->ShakeBin(ShakeParams{}, [] { return false; }).status();
-    done = true;
-  });
-  bool refused = false;
-  while (!done && !refused) {
-    const absl::Status s = sim->TeleportArm(q);
-    refused = s.code() == absl::StatusCode::kFailedPrecondition &&
-              absl::StrContains(s.message(), "the bin is shaking");
-  }
-  shaker.join();
-  EXPECT_TRUE(shaken.ok()) << shaken;
-  EXPECT_TRUE(refused) << "no call was refused while the bin shook";
+  auto shaken = sim->ShakeBin(ShakeParams{}, [] { return true; });  // stops waiting at once
+  EXPECT_EQ(shaken.status().code(), absl::StatusCode::kDeadlineExceeded);
+  const absl::Status moved = sim->TeleportArm(q);
+  EXPECT_EQ(moved.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(moved.message(), HasSubstr("the bin is shaking"));
+  EXPECT_EQ(sim->Walk("cnc", 1.0, [] { return false; }).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  sim->AdvanceForTest(ShakeParams{}.duration_s + 0.1);
   EXPECT_TRUE(sim->TeleportArm(q).ok());  // after the shake
 }
 
