@@ -1,6 +1,8 @@
 // RobotSim: the bin station's shaker (ShakeBin).
+#include <algorithm>
 #include <cmath>
 #include <set>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -42,17 +44,19 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
         "it %.2f m above the rim): move it out first",
         p_bin_tcp.z(), kReachClearance));
   }
-  std::set<std::string> in_bin = {"solid:" + bin.solid};
-  {
+  // The parts that lie in the bin now.
+  auto bin_parts = [&] {
+    std::vector<PartBody> out;
     const std::set<int> held = HeldPartsLocked();
     for (const PartBody& b : world_->Parts()) {
       bool seated = false;
       double pe = 0, re = 0;
-      if (ClassifyLocked(b, held, &seated, &pe, &re) == PartLocationKind::kBin) {
-        in_bin.insert(absl::StrCat("part:", b.id));
-      }
+      if (ClassifyLocked(b, held, &seated, &pe, &re) == PartLocationKind::kBin) out.push_back(b);
     }
-  }
+    return out;
+  };
+  std::set<std::string> in_bin = {"solid:" + bin.solid};
+  for (const PartBody& b : bin_parts()) in_bin.insert(absl::StrCat("part:", b.id));
   for (const Contact& c : world_->Contacts()) {
     const bool a_robot = c.body_a.rfind("link:", 0) == 0;
     const bool b_robot = c.body_b.rfind("link:", 0) == 0;
@@ -88,17 +92,10 @@ absl::StatusOr<RobotSim::ShakeResult> RobotSim::ShakeBin(const ShakeParams& para
   result.shake_s = world_->time() - t0;
   const double t1 = world_->time();
   for (;;) {
-    const std::set<int> held = HeldPartsLocked();
-    bool still = true;
-    int count = 0;
-    for (const PartBody& b : world_->Parts()) {
-      bool seated = false;
-      double pe = 0, re = 0;
-      if (ClassifyLocked(b, held, &seated, &pe, &re) != PartLocationKind::kBin) continue;
-      ++count;
-      still &= b.sleeping;
-    }
-    result.parts_in_bin = count;
+    const std::vector<PartBody> parts = bin_parts();
+    const bool still =
+        std::all_of(parts.begin(), parts.end(), [](const PartBody& b) { return b.sleeping; });
+    result.parts_in_bin = static_cast<int>(parts.size());
     result.settle_s = world_->time() - t1;
     if (still || result.settle_s >= kShakeMaxSettle) {
       result.settled = still;

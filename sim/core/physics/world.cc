@@ -85,10 +85,10 @@ double WitnessOutside(const btCollisionObject* o, int index, const btVector3& p_
 // that lie off the shapes: a cylinder 5 mm from a box got a "touching" point 1 cm outside the
 // box, and the solver pushed the arm away with hundreds of newtons. Robot self-contacts
 // whose witness points are not on their shapes are dropped before the solver sees them.
+// Precondition: both bodies are links of one multibody (NearCallback checks).
 void DropPhantomSelfContacts(btPersistentManifold* m) {
   const auto* a = btMultiBodyLinkCollider::upcast(m->getBody0());
   const auto* b = btMultiBodyLinkCollider::upcast(m->getBody1());
-  if (a == nullptr || b == nullptr || a->m_multiBody != b->m_multiBody) return;
   for (int i = m->getNumContacts() - 1; i >= 0; --i) {
     const btManifoldPoint& p = m->getContactPoint(i);
     if (WitnessOutside(a, p.m_index0, p.getPositionWorldOnA()) > kWitnessTolerance ||
@@ -102,6 +102,12 @@ void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
                   const btDispatcherInfo& info) {
   btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
   if (pair.m_algorithm == nullptr) return;
+  // Only robot self-pairs are filtered: every other pair (parts in the pile) returns here.
+  const auto* a = btMultiBodyLinkCollider::upcast(
+      static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject));
+  const auto* b = btMultiBodyLinkCollider::upcast(
+      static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject));
+  if (a == nullptr || b == nullptr || a->m_multiBody != b->m_multiBody) return;
   btManifoldArray manifolds;
   pair.m_algorithm->getAllContactManifolds(manifolds);
   for (int i = 0; i < manifolds.size(); ++i) DropPhantomSelfContacts(manifolds[i]);
