@@ -9,9 +9,18 @@ namespace {
 
 class Fnv {
  public:
+  // FNV-1a over 64-bit words, then the tail bytes: a scene's cloud is ~100 KB and is hashed on
+  // every call, so a byte at a time would cost a third of a small ComputeIk.
   void Bytes(const void* p, size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h_ = (h_ ^ b[i]) * 0x100000001b3ull;
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, b + i, 8);
+      h_ = (h_ ^ w) * 0x100000001b3ull;
+      h_ ^= h_ >> 32;
+    }
+    for (; i < n; ++i) h_ = (h_ ^ b[i]) * 0x100000001b3ull;
   }
   void U64(uint64_t v) { Bytes(&v, sizeof v); }
   void D(double v) { Bytes(&v, sizeof v); }
