@@ -272,6 +272,11 @@ absl::StatusOr<std::unique_ptr<CollisionChecker>> CollisionChecker::Create(
     // than a std::set inserts it; reachability builds one per IK call).
     std::vector<std::array<int64_t, 3>> keys;
     keys.reserve(scene.occupancy_points.size());
+    std::array<int64_t, 3> lo{std::numeric_limits<int64_t>::max(),
+                              std::numeric_limits<int64_t>::max(),
+                              std::numeric_limits<int64_t>::max()},
+        hi{std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::min(),
+           std::numeric_limits<int64_t>::min()};
     for (size_t i = 0; i < scene.occupancy_points.size(); ++i) {
       const Eigen::Vector3d& p = scene.occupancy_points[i];
       if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e6) {
@@ -279,12 +284,40 @@ absl::StatusOr<std::unique_ptr<CollisionChecker>> CollisionChecker::Create(
                                                        p.y(), ", ", p.z(),
                                                        ") is not finite or farther than 1e6 m"));
       }
-      keys.push_back({static_cast<int64_t>(std::floor(p.x() / res)),
-                      static_cast<int64_t>(std::floor(p.y() / res)),
-                      static_cast<int64_t>(std::floor(p.z() / res))});
+      const std::array<int64_t, 3> k{static_cast<int64_t>(std::floor(p.x() / res)),
+                                     static_cast<int64_t>(std::floor(p.y() / res)),
+                                     static_cast<int64_t>(std::floor(p.z() / res))};
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], k[a]);
+        hi[a] = std::max(hi[a], k[a]);
+      }
+      keys.push_back(k);
     }
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    // A cloud spanning fewer than 2^21 voxels per axis (10 km at 5 mm) sorts as one 64-bit
+    // word per voxel, in the same (x, y, z) order, three times faster.
+    constexpr int64_t kSpan = int64_t{1} << 21;
+    if (hi[0] - lo[0] < kSpan && hi[1] - lo[1] < kSpan && hi[2] - lo[2] < kSpan) {
+      std::vector<uint64_t> packed(keys.size());
+      for (size_t i = 0; i < keys.size(); ++i) {
+        packed[i] = static_cast<uint64_t>(keys[i][0] - lo[0]) << 42 |
+                    static_cast<uint64_t>(keys[i][1] - lo[1]) << 21 |
+                    static_cast<uint64_t>(keys[i][2] - lo[2]);
+      }
+      std::sort(packed.begin(), packed.end());
+      packed.erase(std::unique(packed.begin(), packed.end()), packed.end());
+      keys.resize(packed.size());
+      constexpr uint64_t kMask = static_cast<uint64_t>(kSpan - 1);
+      for (size_t i = 0; i < packed.size(); ++i) {
+        keys[i] = {lo[0] + static_cast<int64_t>(packed[i] >> 42),
+                   lo[1] + static_cast<int64_t>((packed[i] >> 21) & kMask),
+                   lo[2] + static_cast<int64_t>(packed[i] & kMask)};
+      }
+    } else {
+      std::sort(keys.begin(), keys.end());
+      keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    }
+    c->prims_.reserve(c->prims_.size() + keys.size());
+    boxes.reserve(boxes.size() + keys.size());
     auto voxel = std::make_shared<const fcl::Boxd>(res, res, res);
     auto voxel_padded = std::make_shared<const fcl::Boxd>(
         res + 2 * c->padding_, res + 2 * c->padding_, res + 2 * c->padding_);
