@@ -291,11 +291,11 @@ TEST_F(GraspHarnessTest, ReachabilityKeepsOneBranchAndRefusesOutOfReach) {
     EXPECT_LT(d, 0.6) << "query " << i;
   }
   EXPECT_FALSE((*answers)[3].reachable);
-  // Wave 0: the grasp (target label) and the far pose (no label) apart; wave 1: pre-grasp and
-  // lift in one call, each seeded by the grasp's solution (more calls only when a further
-  // grasp solution must be tried as their seed).
-  EXPECT_GE(reach.stats().ik_calls, 3);
-  EXPECT_LE(reach.stats().ik_calls, 2 + static_cast<int>(options.branch_alternatives));
+  // Wave 0: the grasp and the far pose in one call; wave 1: pre-grasp and lift in one call,
+  // each seeded by the grasp's solution (more calls only when a further grasp solution must be
+  // tried as their seed).
+  EXPECT_GE(reach.stats().ik_calls, 2);
+  EXPECT_LE(reach.stats().ik_calls, 1 + static_cast<int>(options.branch_alternatives));
   EXPECT_EQ(reach.stats().queries, 4);
   EXPECT_EQ(reach.stats().reachable, 3);
 }

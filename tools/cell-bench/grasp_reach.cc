@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -59,7 +60,8 @@ MotionReachability::MotionReachability(const motion::MotionPlanner& planner,
 
 absl::StatusOr<std::vector<MotionReachability::Solved>> MotionReachability::SolveGroup(
     const std::vector<int>& members, const std::vector<Query>& queries,
-    const std::vector<std::vector<double>>& seeds, uint32_t ignore_label, uint32_t max_solutions) {
+    const std::vector<std::vector<double>>& seeds, const std::vector<uint32_t>& ignore_labels,
+    uint32_t max_solutions) {
   motion::ComputeIkRequest request;
   request.group = options_.group;
   request.seed = start_;
@@ -70,7 +72,7 @@ absl::StatusOr<std::vector<MotionReachability::Solved>> MotionReachability::Solv
   request.restarts = seeded ? 1 : options_.restarts;
   request.max_solutions = max_solutions;
   request.scene = scene_;
-  if (ignore_label != 0) request.scene->occupancy.ignore_labels = {ignore_label};
+  request.scene->occupancy.ignore_labels = ignore_labels;
   for (size_t k = 0; k < members.size(); ++k) {
     motion::IkTargetIn target;
     target.X_base_tip = queries[static_cast<size_t>(members[k])].X_B_T;
@@ -123,27 +125,31 @@ absl::StatusOr<std::vector<grasp::Reachability::Answer>> MotionReachability::Sol
     waves = std::max(waves, wave[i] + 1);
   }
   std::vector<Solved> solved(n);
-  // One ComputeIk call per label for `members`, each from its seed (empty: the start).
+  // One ComputeIk call for `members` (one per member when sequential), each from its seed
+  // (empty: the start), the target points of all of them ignored.
   auto solve = [&](const std::vector<int>& members, const std::vector<std::vector<double>>& seeds,
                    std::vector<Solved>* got) -> absl::Status {
-    std::map<std::pair<uint32_t, int>, std::vector<size_t>> groups;  // (label, key) -> indices
+    std::map<int, std::vector<size_t>> groups;  // key -> indices
     for (size_t k = 0; k < members.size(); ++k) {
-      const int key = options_.sequential ? members[k] : -1;
-      groups[{label[static_cast<size_t>(members[k])], key}].push_back(k);
+      groups[options_.sequential ? members[k] : -1].push_back(k);
     }
     got->assign(members.size(), Solved());
     for (const auto& [key, idx] : groups) {
       std::vector<int> m;
       std::vector<std::vector<double>> sd;
+      std::set<uint32_t> ignore;
       bool children = false;
       for (size_t k : idx) {
         m.push_back(members[k]);
         sd.push_back(seeds[k]);
         children = children || has_children[static_cast<size_t>(members[k])];
+        const uint32_t l = label[static_cast<size_t>(members[k])];
+        if (l != 0) ignore.insert(l);
       }
       const uint32_t max_solutions = children ? options_.branch_alternatives : 1;
-      CELL_ASSIGN_OR_RETURN(std::vector<Solved> r,
-                            SolveGroup(m, queries, sd, key.first, max_solutions));
+      CELL_ASSIGN_OR_RETURN(
+          std::vector<Solved> r,
+          SolveGroup(m, queries, sd, {ignore.begin(), ignore.end()}, max_solutions));
       for (size_t j = 0; j < idx.size(); ++j) (*got)[idx[j]] = std::move(r[j]);
     }
     return absl::OkStatus();

@@ -6,9 +6,11 @@
 //
 // Seeds: the queries are solved in waves, first those from the start state, then those seeded
 // from them (Query::seed_from), each from its seed query's solution (ComputeIk's per-target
-// seed_positions), and so on. Within a wave, queries with the same target label share one
-// ComputeIk call (one scene build); ReachOptions::sequential solves one query per call instead,
-// to measure what the grouping saves. A query others are seeded from keeps up to
+// seed_positions), and so on. The queries of a wave share one ComputeIk call, which ignores the
+// points of all their target labels, as the grasp service's reachability does
+// (services/grasp/grpc/motion_reachability.h): one scene build per look instead of one per
+// target part (each ~4 ms on a bin's cloud). ReachOptions::sequential solves one query per call
+// instead, to measure what the grouping saves. A query others are seeded from keeps up to
 // branch_alternatives solutions; its seeded queries (siblings together) are solved from the
 // nearest one, and while some of them are not reached from the next ones in further calls;
 // the siblings keep the solution that reached most of them and the query answers with it (so
@@ -84,11 +86,12 @@ class MotionReachability : public grasp::Reachability {
     bool in_collision = false;
   };
   /// One ComputeIk call for `members`, each from its own seed (`seeds`, parallel; an empty
-  /// seed: the start state), the target's points (`ignore_label`) ignored.
+  /// seed: the start state), the targets' points (`ignore_labels`) ignored.
   absl::StatusOr<std::vector<Solved>> SolveGroup(const std::vector<int>& members,
                                                  const std::vector<Query>& queries,
                                                  const std::vector<std::vector<double>>& seeds,
-                                                 uint32_t ignore_label, uint32_t max_solutions);
+                                                 const std::vector<uint32_t>& ignore_labels,
+                                                 uint32_t max_solutions);
 
   const motion::MotionPlanner& planner_;
   motion::JointStateIn start_;
