@@ -77,6 +77,7 @@ absl::StatusOr<std::vector<MotionReachability::Solved>> MotionReachability::Solv
     motion::IkTargetIn target;
     target.X_base_tip = queries[static_cast<size_t>(members[k])].X_B_T;
     if (k < seeds.size()) target.seed_positions = seeds[k];
+    target.gripper_width = queries[static_cast<size_t>(members[k])].open_width;
     request.targets.push_back(target);
   }
   absl::StatusOr<motion::ComputeIkResult> result = planner_.ComputeIk(request);

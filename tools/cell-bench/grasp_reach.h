@@ -38,7 +38,7 @@ namespace cell::bench::grasp_bench {
 
 struct ReachOptions {
   std::string group = "arm";  ///< the planning group PlanPick uses (limits.yaml groups)
-  double open_width = 0.09;   ///< m, the jaw opening during the check
+  double open_width = 0.09;   ///< m, the jaw opening for queries without their own
   uint32_t restarts = 0;      ///< IK random restarts from the start; 0: the planner's configured
   /// A query seeded from another one is solved from that seed (one random restart besides) and
   /// counts as reachable only within this distance of the seed (Euclidean over the group's

@@ -38,6 +38,9 @@ class Reachability {
     /// Cloud label of the part the query grasps (Candidate::cloud_label; 0: none): its scene
     /// points are not obstacles for the IK's collision check.
     uint32_t cloud_label = 0;
+    /// Jaw opening for the collision check, m (0: the adapter's default, the start state's):
+    /// the candidate's approach opening at pre-grasp and grasp, its grasp width at the lift.
+    double open_width = 0.0;
   };
   struct Answer {
     bool reachable = false;

@@ -47,9 +47,9 @@ absl::Status RankWithReachability(const Model& model, const PlanGraspsIn& in,
       for (size_t i = next; i < end; ++i) {
         const Candidate& c = work.passed[i];
         const int base = static_cast<int>(queries.size());
-        queries.push_back({c.X_B_T_pregrasp, -1, c.cloud_label});
-        queries.push_back({c.X_B_T_grasp, base, c.cloud_label});
-        queries.push_back({c.X_B_T_lift, base + 1, c.cloud_label});
+        queries.push_back({c.X_B_T_pregrasp, -1, c.cloud_label, c.open_width});
+        queries.push_back({c.X_B_T_grasp, base, c.cloud_label, c.open_width});
+        queries.push_back({c.X_B_T_lift, base + 1, c.cloud_label, c.grasp_width});
       }
       CELL_ASSIGN_OR_RETURN(const std::vector<Reachability::Answer> answers,
                             in.reachability->Solve(queries));

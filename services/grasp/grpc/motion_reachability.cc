@@ -102,7 +102,11 @@ absl::StatusOr<mpb::ComputeIkResponse> MotionReachability::Call(
   }
   request.mutable_seed()->clear_velocities();
   request.clear_targets();
-  for (const Query* q : targets) PoseToProto(q->X_B_T, request.add_targets()->mutable_x_base_tip());
+  for (const Query* q : targets) {
+    mpb::IkTarget* target = request.add_targets();
+    PoseToProto(q->X_B_T, target->mutable_x_base_tip());
+    target->set_gripper_width(std::max(0.0, q->open_width));
+  }
   if (request.scene().has_occupancy()) {
     mpb::Occupancy* occupancy = request.mutable_scene()->mutable_occupancy();
     occupancy->clear_ignore_labels();

@@ -299,6 +299,10 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
     if (!(target.position_tolerance >= 0) || !(target.rotation_tolerance >= 0)) {
       return absl::InvalidArgumentError(absl::StrFormat("targets[%d]: tolerances must be >= 0", t));
     }
+    if (!std::isfinite(target.gripper_width)) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("targets[%d].gripper_width = %g is not finite", t, target.gripper_width));
+    }
     IkOptions ik;
     ik.position_tolerance = target.position_tolerance > 0 ? target.position_tolerance : 1e-4;
     ik.rotation_tolerance = target.rotation_tolerance > 0 ? target.rotation_tolerance : 1e-3;
@@ -322,6 +326,8 @@ absl::StatusOr<ComputeIkResult> MotionPlanner::ComputeIk(const ComputeIkRequest&
       const int qi = problem.group[i];
       q_seed[qi] = std::clamp(target.seed_positions[i], k.lower()[qi], k.upper()[qi]);
     }
+    // The jaws stay where the target puts them: the IK moves the group's joints only.
+    if (target.gripper_width > 0) internal::SetGripperWidth(*impl_, target.gripper_width, &q_seed);
     auto solutions = SolveIk(k, problem.group, tip, target.X_base_tip, q_seed, ik);
     for (const IkSolution& s : solutions) {
       IkSolutionOut o;

@@ -233,6 +233,9 @@ struct IkTargetIn {
   /// search starts there and the solutions are sorted by distance from it, so a batch can
   /// continue several IK branches at once (pre-grasp, grasp and lift of many candidates).
   std::vector<double> seed_positions;
+  /// Jaw opening for this target's collision check, m; <= 0: the scene's (SceneIn::
+  /// gripper_width, else the seed's finger positions).
+  double gripper_width = 0.0;
 };
 
 struct ComputeIkRequest {

@@ -90,7 +90,7 @@ uint64_t SceneDigest(const SceneIn& in, double padding_floor) {
     h.S(b);
   }
   h.D(in.padding);
-  h.D(in.gripper_width);
+  // gripper_width is left out: it sets the start state's fingers, not the scene's geometry.
   h.S(in.moveit_scene_yaml);
   h.D(padding_floor);
   return h.value();

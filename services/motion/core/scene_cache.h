@@ -4,9 +4,10 @@
 // as occupancy) in every ComputeIk call of one PlanGrasps, and building its checker (voxels,
 // AABB tree) costs far more than the IK it serves.
 //
-// Key: FNV-1a 64 (over 64-bit words) of every field of SceneIn (poses, shapes, occupancy
-// points and labels, ignored labels, attached bodies, allowed pairs, padding, the MoveIt YAML)
-// and the search padding floor. A different scene colliding on 64 bits is not guarded against
+// Key: FNV-1a 64 (over 64-bit words) of every field of SceneIn that shapes the checker (poses,
+// shapes, occupancy points and labels, ignored labels, attached bodies, allowed pairs,
+// padding, the MoveIt YAML; not gripper_width, which only sets the start state's fingers) and
+// the search padding floor. A different scene colliding on 64 bits is not guarded against
 // (probability about 2^-64 per pair).
 //
 // Thread safety: Find and Put may be called concurrently; entries are immutable and shared.

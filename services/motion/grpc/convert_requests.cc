@@ -191,6 +191,8 @@ absl::StatusOr<ComputeIkRequest> ComputeIkFromProto(const mpb::ComputeIkRequest&
           internal::CheckFinite(At(Sub(f, "seed_positions"), k), t.seed_positions(k)));
     }
     target.seed_positions.assign(t.seed_positions().begin(), t.seed_positions().end());
+    CELL_RETURN_IF_ERROR(CheckNonNegative(Sub(f, "gripper_width"), t.gripper_width()));
+    target.gripper_width = t.gripper_width();
     out.targets.push_back(target);
   }
   if (request.max_solutions() > kMaxIkSolutions) {

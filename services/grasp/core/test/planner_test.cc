@@ -77,8 +77,10 @@ class FakeReach : public Reachability {
  public:
   double max_z = 10.0;
   int calls = 0;
+  std::vector<Query> asked;
   absl::StatusOr<std::vector<Answer>> Solve(const std::vector<Query>& queries) override {
     ++calls;
+    asked.insert(asked.end(), queries.begin(), queries.end());
     std::vector<Answer> out;
     for (const Query& q : queries) {
       Answer a;
@@ -233,6 +235,18 @@ TEST_F(PlannerTest, AntipodalAboveGlancingAndCentredAboveOffCentre) {
               planner_->config().approach_distance, 1e-9);
   EXPECT_NEAR((centred->X_B_T_lift.translation() - centred->X_B_T_grasp.translation()).z(),
               planner_->config().lift_height, 1e-9);
+  // Reachability checks the jaws as they will be: open to the approach opening at pre-grasp
+  // and grasp, closed on the part at the lift.
+  int found = 0;
+  for (size_t i = 0; i + 2 < reach.asked.size(); ++i) {
+    if (!reach.asked[i].X_B_T.isApprox(centred->X_B_T_pregrasp, 1e-9)) continue;
+    ++found;
+    EXPECT_NEAR(reach.asked[i].open_width, centred->open_width, 1e-12);
+    EXPECT_NEAR(reach.asked[i + 1].open_width, centred->open_width, 1e-12);
+    EXPECT_NEAR(reach.asked[i + 2].open_width, centred->grasp_width, 1e-12);
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_LT(centred->open_width, RobotGripper().width_max);
 }
 
 // A part standing on its end: every annotated grasp approaches sideways, through what the part

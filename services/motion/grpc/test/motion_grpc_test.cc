@@ -182,6 +182,54 @@ TEST_F(MotionServiceTest, ComputeIkTargetsCarryTheirOwnSeeds) {
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].seed_positions[0]"));
 }
 
+// A target's own jaw opening: points where the left finger's box is with the jaws open at
+// home (90 mm) block the home pose at the seed's opening and at an explicit 90 mm, not with the
+// jaws at 20 mm; a negative opening is refused naming the field.
+TEST_F(MotionServiceTest, ComputeIkTargetsCheckTheirOwnJawOpening) {
+  const Eigen::VectorXd home = Named("home");
+  auto X_base_tcp = robot().ForwardKinematics(home, "tcp");
+  auto X_base_finger = robot().ForwardKinematics(home, "finger_left_link");
+  ASSERT_TRUE(X_base_tcp.ok() && X_base_finger.ok());
+  const Eigen::Vector3d centre = *X_base_finger * Eigen::Vector3d(0, 0.006, 0.035);
+  std::string xyz;
+  int n = 0;
+  for (double dx = -0.003; dx <= 0.0031; dx += 0.003) {
+    for (double dy = -0.003; dy <= 0.0031; dy += 0.003) {
+      for (double dz = -0.003; dz <= 0.0031; dz += 0.003) {
+        const Eigen::Vector3f p = (centre + Eigen::Vector3d(dx, dy, dz)).cast<float>();
+        xyz.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(float));
+        ++n;
+      }
+    }
+  }
+  mpb::ComputeIkRequest r;
+  r.set_group("arm");
+  *r.mutable_seed() = FullState(home);
+  *r.mutable_scene() = BinScene();
+  common::v1::PointCloud* cloud = r.mutable_scene()->mutable_occupancy()->mutable_cloud();
+  cloud->set_frame("base");
+  cloud->set_num_points(static_cast<uint32_t>(n));
+  cloud->set_xyz(xyz);
+  for (const double width : {0.0, 0.09, 0.02}) {
+    mpb::IkTarget* t = r.add_targets();
+    ToProto(*X_base_tcp, t->mutable_x_base_tip());
+    t->set_gripper_width(width);
+  }
+  auto response = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, r, Long());
+  ASSERT_TRUE(response.ok()) << response.status();
+  ASSERT_EQ(response->results_size(), 3);
+  EXPECT_EQ(response->results(0).outcome(), mpb::PLAN_OUTCOME_GOAL_IN_COLLISION);
+  EXPECT_EQ(response->results(1).outcome(), mpb::PLAN_OUTCOME_GOAL_IN_COLLISION);
+  ASSERT_EQ(response->results(2).outcome(), mpb::PLAN_OUTCOME_SUCCESS);
+  EXPECT_LT(response->results(2).solutions(0).distance_from_seed(), 1e-3);
+
+  mpb::ComputeIkRequest negative = r;
+  negative.mutable_targets(1)->set_gripper_width(-0.01);
+  auto refused = Call(stub(), &mpb::MotionPlanner::Stub::ComputeIk, negative, Long());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("targets[1].gripper_width"));
+}
+
 // The planner reuses a scene it built for a request with the same scene (the grasp planner's
 // reachability calls): the same IK asked with a free scene, with points around the gripper,
 // with those points' label ignored, and free again, answers each scene as itself.
