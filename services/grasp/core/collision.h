@@ -88,6 +88,13 @@ class GraspWorld {
   CollisionResult CheckLift(const Gripper& g, const Eigen::Isometry3d& X_B_T_grasp,
                             const Eigen::Isometry3d& X_B_T_lift, double grasp_width,
                             const std::string& target_instance, uint32_t target_label = 0) const;
+  /// The part `target_instance` itself lifted by `lift_B` (its primitives translated, as it
+  /// hangs in the jaws at the lift pose, where the transfer starts) against everything but
+  /// itself: TRANSFER_BLOCKED (detail "the part ... at the lift height"). PlanPick checks the
+  /// held part there and refuses a transfer that starts in contact; a part lying under a
+  /// neighbour's edge fails here. Free when there is no such part.
+  CollisionResult CheckLiftedPart(const std::string& target_instance, const Eigen::Vector3d& lift_B,
+                                  uint32_t target_label = 0) const;
   /// The fingers' sweep from `open_width` to `grasp_width` against everything but the target:
   /// COLLISION_CLOSING.
   CollisionResult CheckClosing(const Gripper& g, const Eigen::Isometry3d& X_B_T, double open_width,

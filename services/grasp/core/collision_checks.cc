@@ -201,6 +201,30 @@ CollisionResult World::SweptHit(const Gripper& g, const Eigen::Isometry3d& X_B_T
   return AsSweep(FirstHit(shapes, target, target_label), reason, where);
 }
 
+CollisionResult GraspWorld::CheckLiftedPart(const std::string& target_instance,
+                                            const Eigen::Vector3d& lift_B,
+                                            uint32_t target_label) const {
+  const World& w = *impl_;
+  std::vector<QueryShape> shapes;
+  const Eigen::Vector3d lift_bin = w.X_bin_B.linear() * lift_B;
+  for (const World::PartGroup& part : w.parts) {
+    if (part.instance_id != target_instance) continue;
+    for (size_t i = part.first; i < part.first + part.count; ++i) {
+      const World::Obstacle& o = w.part_obstacles[i];
+      QueryShape q;
+      q.who = "the part";
+      q.geometry = std::const_pointer_cast<fcl::CollisionGeometryd>(o.geometry);
+      q.X_B = o.X_B;
+      q.X_B.translation() += lift_B;
+      q.box_bin = Eigen::AlignedBox3d(o.box_bin.min() + lift_bin, o.box_bin.max() + lift_bin);
+      shapes.push_back(std::move(q));
+    }
+  }
+  if (shapes.empty()) return {};
+  return AsSweep(w.FirstHit(shapes, target_instance, target_label), Rejection::kTransferBlocked,
+                 " at the lift height");
+}
+
 CollisionResult GraspWorld::CheckClosing(const Gripper& g, const Eigen::Isometry3d& X_B_T,
                                          double open_width, double grasp_width,
                                          const std::string& target_instance,

@@ -90,6 +90,12 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     work.Reject(std::move(c), lift.rejection, lift.detail);
     return false;
   }
+  const CollisionResult lifted = world.CheckLiftedPart(
+      c.instance_id, c.X_B_T_lift.translation() - c.X_B_T_grasp.translation(), c.cloud_label);
+  if (lifted.rejection != Rejection::kNone) {
+    work.Reject(std::move(c), lifted.rejection, lifted.detail);
+    return false;
+  }
   const double clearance =
       world.Clearance(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   c.terms.clearance = std::clamp(clearance / cfg.world.clearance_full, 0.0, 1.0);

@@ -351,6 +351,36 @@ TEST_F(CollisionTest, LiftIntoANeighbourAboveTheGripper) {
   EXPECT_EQ(world->CheckLift(*gripper_, X, nudged, 0.044, "t0").rejection, Rejection::kNone);
 }
 
+// The part itself at the lift height: a neighbour lying 9 cm above the target's left lug (clear
+// of the gripper, which grasps the boss) blocks it; a neighbour beside it and the target's
+// own points do not; scene points up there block it like a part.
+TEST_F(CollisionTest, LiftedPartIntoANeighbourAboveItsLug) {
+  const Eigen::Isometry3d X_bin_t0 = Pose(0, 0, 0);
+  const Eigen::Vector3d up_B = bin_.X_B_bin.linear() * Eigen::Vector3d(0, 0, 0.12);
+  auto above = World({Part("t0", X_bin_t0), Part("n1", Pose(-0.09, 0, 0.09, M_PI / 2))});
+  const CollisionResult r = above->CheckLiftedPart("t0", up_B);
+  EXPECT_EQ(r.rejection, Rejection::kTransferBlocked) << r.detail;
+  EXPECT_EQ(r.obstacle, "part:n1");
+  EXPECT_THAT(r.detail, EndsWith(" at the lift height"));
+  // Lifted 2 cm only, it stays below n1.
+  EXPECT_EQ(
+      above->CheckLiftedPart("t0", bin_.X_B_bin.linear() * Eigen::Vector3d(0, 0, 0.02)).rejection,
+      Rejection::kNone);
+  // A neighbour beside it on the floor: free; an instance that is not there: free.
+  auto beside = World({Part("t0", X_bin_t0), Part("n2", Pose(0, 0.1, 0))});
+  EXPECT_EQ(beside->CheckLiftedPart("t0", up_B).rejection, Rejection::kNone);
+  EXPECT_EQ(beside->CheckLiftedPart("nobody", up_B).rejection, Rejection::kNone);
+  // Points 12 cm above the boss: an obstacle, unless they carry the target's label.
+  SceneCloud cloud;
+  for (int i = -2; i <= 2; ++i) {
+    cloud.points.push_back((InBin(Pose(0.005 * i, 0, 0.12 + 0.04, 0)).translation()).cast<float>());
+    cloud.labels.push_back(5);
+  }
+  auto points = World({Part("t0", X_bin_t0, 3)}, cloud);
+  EXPECT_EQ(points->CheckLiftedPart("t0", up_B, 3).rejection, Rejection::kTransferBlocked);
+  EXPECT_EQ(points->CheckLiftedPart("t0", up_B, 5).rejection, Rejection::kNone);
+}
+
 // A grasp 15 mm beside the boss of n2 (a model-free grasp of something thin): 90 mm open the
 // left finger clears the boss; closing to 20 mm it sweeps through it.
 TEST_F(CollisionTest, ClosingSweepThroughANeighbour) {
