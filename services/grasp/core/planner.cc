@@ -9,6 +9,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -101,6 +102,19 @@ void Work::Reject(Candidate c, Rejection why, std::string detail) {
     c.detail = std::move(detail);
     rejected.push_back(std::move(c));
   }
+}
+
+void Work::Merge(Work&& other) {
+  passed.insert(passed.end(), std::make_move_iterator(other.passed.begin()),
+                std::make_move_iterator(other.passed.end()));
+  for (Candidate& c : other.rejected) {
+    if (rejected.size() >= max_rejected) break;
+    rejected.push_back(std::move(c));
+  }
+  for (const auto& [why, n] : other.counts) counts[why] += n;
+  generated += other.generated;
+  for (const auto& [source, n] : other.by_source) by_source[source] += n;
+  own_grasps.merge(other.own_grasps);
 }
 
 absl::Status PrepareParts(Model& model) {
@@ -292,19 +306,33 @@ absl::StatusOr<PlanGraspsOut> GraspPlanner::PlanGrasps(const PlanGraspsIn& in) c
     return p.position_stddev > m.config.max_position_stddev ||
            p.rotation_stddev > m.config.max_rotation_stddev;
   };
-  for (const PartIn* target : targets) {
-    if (in.stop && in.stop()) break;
-    internal::CheckTarget(m, in, params, *target, *world, work);
+  auto check = [&](const PartIn& target, internal::Work& w) {
+    internal::CheckTarget(m, in, params, target, *world, w);
     // A part whose pose is uncertain has only model-free grasps.
-    if (in.model_free_fallback && uncertain(*target)) {
-      internal::CheckModelFree(m, in, params, *target, *world, work);
+    if (in.model_free_fallback && uncertain(target)) {
+      internal::CheckModelFree(m, in, params, target, *world, w);
     }
+  };
+  // Enough checked candidates for the ranking: the rest of the bin is left for next time.
+  auto enough = [&] {
+    return considered >= m.config.min_targets &&
+           work.passed.size() >= static_cast<size_t>(m.config.enough_candidates);
+  };
+  // Two targets at a time, the second on its own thread (the checks only read the model and
+  // the world), merged in target order: the outcome is the one-at-a-time outcome, a second
+  // target checked past the stopping point is dropped.
+  for (size_t i = 0; i < targets.size() && !enough(); i += 2) {
+    if (in.stop && in.stop()) break;
+    internal::Work second;
+    second.max_rejected = work.max_rejected;
+    std::thread other;
+    if (i + 1 < targets.size()) other = std::thread([&] { check(*targets[i + 1], second); });
+    check(*targets[i], work);
+    if (other.joinable()) other.join();
     ++considered;
-    // Enough checked candidates for the ranking: the rest of the bin is left for next time.
-    if (considered >= m.config.min_targets &&
-        work.passed.size() >= static_cast<size_t>(m.config.enough_candidates)) {
-      break;
-    }
+    if (i + 1 >= targets.size() || enough() || (in.stop && in.stop())) break;
+    work.Merge(std::move(second));
+    ++considered;
   }
   // No model-based grasp on any part: the model-free ones of the parts tried (sampling the
   // scene cloud costs more than the model grasps' checks, so only when they are all needed).

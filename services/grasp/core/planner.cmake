@@ -4,7 +4,7 @@ cell_cc_library(NAME grasp_core CORE
        ${CMAKE_CURRENT_LIST_DIR}/planner_checks.cc
        ${CMAKE_CURRENT_LIST_DIR}/planner_rank.cc
   PUBLIC_DEPS cell::grasp_collision cell::grasp_geometry cell::model
-  DEPS absl::strings absl::str_format)
+  DEPS absl::strings absl::str_format Threads::Threads)
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME grasp_planner_test
     SRCS ${CMAKE_CURRENT_LIST_DIR}/test/planner_test.cc

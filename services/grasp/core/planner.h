@@ -118,7 +118,9 @@ struct PlanGraspsIn {
   std::optional<Eigen::Matrix3d> R_B_T_carry;
   uint32_t max_rejected_reported = 20;
   Reachability* reachability = nullptr;  ///< null: skipped (reachability terms 0)
-  std::function<bool()> stop;            ///< deadline: true stops the search
+  /// Deadline: true stops the search. Called from two threads at once (the planner checks
+  /// two target parts at a time), so it must be thread-safe.
+  std::function<bool()> stop;
 };
 
 struct PlanGraspsOut {

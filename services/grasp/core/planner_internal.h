@@ -57,6 +57,8 @@ struct Work {
   /// Annotations analysed for a request's own gripper, by part type (GraspsFor).
   std::map<std::string, std::vector<ModelGrasp>> own_grasps;
   void Reject(Candidate c, Rejection why, std::string detail);
+  /// Appends `other` (a later target's work) as if it had been done here after this.
+  void Merge(Work&& other);
 };
 
 struct RequestParams {
