@@ -24,8 +24,6 @@ ik_restarts: 16                  # random IK restarts per target
 path_restarts: 3                 # extra searches for paths with corners (cycle time over ~50 ms)
 carry_velocity_scaling: 0.6      # PlanPick's lift and transfer (a part held by friction)
 carry_acceleration_scaling: 0.25 #   the hand peaks near 2.5 m/s² (7 at full limits; slip check: 2)
-carry_max_tilt: 1.0              # rad: the transfer keeps the tcp within 57° of straight down
-                                 #   (grasps come at most 0.8 rad off it, config/grasp.yaml)
 cartesian:
   max_step: 0.002                # TCP translation between interpolated poses, m
   max_rotation_step: 0.02        # TCP rotation between interpolated poses, rad

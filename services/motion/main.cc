@@ -49,8 +49,6 @@ void AddOptions(common::ConfigSchema& schema) {
               "joint velocity limits of PlanPick's lift and transfer (part in hand), fraction")
       .Double("carry_acceleration_scaling", d.carry_acceleration_scaling, 0.01, 1,
               "joint acceleration and jerk limits of PlanPick's lift and transfer, fraction")
-      .Double("carry_max_tilt", d.carry_max_tilt, 0, M_PI,
-              "PlanPick's transfer keeps the tcp z axis within this of straight down, rad (0: off)")
       .Int("ik_restarts", d.ik_restarts, 0, 10000,
            "random IK restarts per target for requests with restarts 0")
       .Double("cartesian.max_step", d.cartesian.max_step, 1e-4, 0.05,
@@ -87,7 +85,6 @@ MotionPlannerConfig ConfigFrom(const common::Config& config) {
   c.path_restarts = static_cast<int>(config.GetInt("path_restarts"));
   c.carry_velocity_scaling = config.GetDouble("carry_velocity_scaling");
   c.carry_acceleration_scaling = config.GetDouble("carry_acceleration_scaling");
-  c.carry_max_tilt = config.GetDouble("carry_max_tilt");
   c.cartesian.max_step = config.GetDouble("cartesian.max_step");
   c.cartesian.max_rotation_step = config.GetDouble("cartesian.max_rotation_step");
   c.cartesian.min_manipulability = config.GetDouble("cartesian.min_manipulability");

@@ -285,25 +285,6 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
     return out;
   }
   out.plan_duration_s = plan->duration_s;
-  // The hand's largest tilt from straight down over the planned transfer.
-  {
-    const sim::RobotSnapshot at = sim.Snapshot();
-    const std::vector<std::string>& names = robot.actuated_joints();
-    for (const motion::Segment& s : plan->segments) {
-      if (s.name != "transfer") continue;
-      for (const Eigen::VectorXd& q_group : s.trajectory.q) {
-        Eigen::VectorXd q = at.q;
-        for (size_t j = 0; j < s.joint_names.size(); ++j) {
-          const auto it = std::find(names.begin(), names.end(), s.joint_names[j]);
-          if (it != names.end()) q[it - names.begin()] = q_group[static_cast<int>(j)];
-        }
-        const absl::StatusOr<Eigen::Isometry3d> X = robot.ForwardKinematics(q, "tcp");
-        if (!X.ok()) continue;
-        out.transfer_max_tilt =
-            std::max(out.transfer_max_tilt, std::acos(std::clamp(-X->linear()(2, 2), -1.0, 1.0)));
-      }
-    }
-  }
 
   // Run the segments; the judge looks after the lift and after the transfer.
   bool gripped = false;  // after the grasp segment

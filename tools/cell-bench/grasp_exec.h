@@ -79,9 +79,8 @@ struct ExecResult {
   std::string reason;  ///< "planning failed at segment lift: CARTESIAN_COLLISION: ..."
   std::string failed_segment;
   motion::Outcome plan_outcome = motion::Outcome::kNoPath;
-  double plan_ms = 0.0;            ///< PlanPick wall time
-  double plan_duration_s = 0.0;    ///< planned motion time
-  double transfer_max_tilt = 0.0;  ///< rad, the tcp's largest tilt from down on the transfer
+  double plan_ms = 0.0;          ///< PlanPick wall time
+  double plan_duration_s = 0.0;  ///< planned motion time
   motion::PlanTiming plan_timing;
   TrueMatch target;
   std::string held_after_lift, held_after_transfer, held_after_hold;  ///< part ids, "" none

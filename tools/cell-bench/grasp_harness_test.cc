@@ -52,7 +52,6 @@ Setup& Shared() {
     setup->planner = std::move(*planner);
     config.carry_velocity_scaling = 0.6;
     config.carry_acceleration_scaling = 0.25;
-    config.carry_max_tilt = 1.0;
     auto gentle = motion::MotionPlanner::Create(config);
     if (!gentle.ok()) return setup;
     setup->gentle = std::move(*gentle);
@@ -210,11 +209,6 @@ TEST_F(GraspHarnessTest, CarryScalingSlowsOnlyTheSegmentsWithThePartInHand) {
   EXPECT_GT(seconds(*gentle, "lift"), 1.2 * seconds(*full, "lift"));
   EXPECT_GT(seconds(*gentle, "transfer"), 1.2 * seconds(*full, "transfer"));
   EXPECT_NEAR(seconds(*gentle, "approach"), seconds(*full, "approach"), 0.05);
-  // The carry tilt limit (1 rad) holds at every state of the planned transfer.
-  std::printf("transfer tilt: full limits %.2f rad, carry limits %.2f rad\n",
-              full->transfer_max_tilt, gentle->transfer_max_tilt);
-  EXPECT_GT(gentle->transfer_max_tilt, 0.0);
-  EXPECT_LE(gentle->transfer_max_tilt, 1.0 + 1e-6);
 }
 
 TEST_F(GraspHarnessTest, GraspSixCentimetresOffThePartIsNotHeld) {

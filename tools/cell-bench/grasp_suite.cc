@@ -1,4 +1,3 @@
-#include <cstdlib>
 // Suite `grasp` (bench.md): grasp planning on simulated bins, the best grasp of every scene
 // executed in the simulator and judged by its ground truth.
 //
@@ -165,7 +164,6 @@ absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOption
   mc.path_restarts = 3;  // as config/motion.yaml
   mc.carry_velocity_scaling = 0.6;
   mc.carry_acceleration_scaling = 0.25;
-  mc.carry_max_tilt = 1.0;  // as config/motion.yaml
   CELL_ASSIGN_OR_RETURN(b->motion_, motion::MotionPlanner::Create(mc));
   CELL_ASSIGN_OR_RETURN(b->gripper_, grasp::GripperFromRobot(sim.robot()));
   grasp::GraspPlannerConfig gc;

@@ -333,10 +333,6 @@ struct MotionPlannerConfig {
   /// parts twisted out of the jaws; grasp planning's slip check assumes 2 m/s².
   double carry_velocity_scaling = 1.0;
   double carry_acceleration_scaling = 1.0;
-  /// PlanPick's transfer keeps the tcp's z axis within this angle of straight down, rad (0: no
-  /// limit). A search that found its way round an obstacle with the hand turned over dropped
-  /// the part it carried (147° from down on a 7 s detour).
-  double carry_max_tilt = 0.0;
 };
 
 class MotionPlanner {

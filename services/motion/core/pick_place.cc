@@ -95,10 +95,6 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
   CELL_ASSIGN_OR_RETURN(Problem lift, internal::WithScene(impl, problem, lift_in));
   CELL_ASSIGN_OR_RETURN(Problem carry, internal::WithScene(impl, problem, carry_in));
   // The part hangs in the jaws by friction from the lift on: gentler limits (config).
-  if (impl.config.carry_max_tilt > 0) {
-    carry.max_tool_tilt = impl.config.carry_max_tilt;
-    carry.tilt_link = tip;
-  }
   for (Problem* p : {&lift, &carry}) {
     p->limits.velocity *= impl.config.carry_velocity_scaling;
     p->limits.acceleration *= impl.config.carry_acceleration_scaling;

@@ -62,10 +62,6 @@ struct Problem {
   std::function<bool()> stop;
   Clock::time_point t0;
   Eigen::Isometry3d X_world_base = Eigen::Isometry3d::Identity();
-  /// > 0: states whose tcp z axis is more than this far from straight down (base -z) are not
-  /// valid (PlanPick's transfer: a part held by friction is carried upright), rad.
-  double max_tool_tilt = 0.0;
-  int tilt_link = -1;  ///< the link whose z axis max_tool_tilt limits (the tcp)
 };
 
 /// Checks and converts a request's group, start state, scene and options.

@@ -369,37 +369,9 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
   return p;
 }
 
-namespace {
-
-// Whether the link's z axis is within the problem's tilt limit of base -z (always without a
-// limit); a contact names the limit.
-bool Upright(double max_tilt, int link, const std::vector<Eigen::Isometry3d>& X, Contact* contact) {
-  if (max_tilt <= 0 || link < 0 || link >= static_cast<int>(X.size())) return true;
-  const double down = -X[static_cast<size_t>(link)].linear()(2, 2);
-  if (down >= std::cos(max_tilt)) return true;
-  if (contact != nullptr) {
-    contact->link = "tcp";
-    contact->obstacle = "carry tilt limit";
-    contact->penetration = 0.0;
-  }
-  return false;
-}
-
-}  // namespace
-
 StateChecker ExactChecker(const MotionPlanner::Impl& impl, const Problem& problem,
                           const Eigen::VectorXd& q_template) {
   const CollisionChecker* c = problem.checker.get();
-  if (problem.max_tool_tilt > 0) {
-    return StateChecker(
-        *impl.kinematics,
-        [c, tilt = problem.max_tool_tilt, link = problem.tilt_link](
-            const std::vector<Eigen::Isometry3d>& X, Contact* contact) {
-          return Upright(tilt, link, X, contact) && c->IsFree(X, contact);
-        },
-        [c](const Eigen::VectorXd& dq) { return c->DisplacementBound(dq); }, q_template,
-        problem.group);
-  }
   return StateChecker(
       *impl.kinematics,
       [c](const std::vector<Eigen::Isometry3d>& X, Contact* contact) {
@@ -415,9 +387,7 @@ StateChecker SearchChecker(const MotionPlanner::Impl& impl, const Problem& probl
   if (problem.scene.padding <= 0) return ExactChecker(impl, problem, q_template);
   return StateChecker(
       *impl.kinematics,
-      [c, tilt = problem.max_tool_tilt, link = problem.tilt_link](
-          const std::vector<Eigen::Isometry3d>& X, Contact* contact) {
-        if (!Upright(tilt, link, X, contact)) return false;
+      [c](const std::vector<Eigen::Isometry3d>& X, Contact* contact) {
         if (c->IsFreePadded(X)) return true;
         if (contact != nullptr) c->IsFree(X, contact);
         return false;
