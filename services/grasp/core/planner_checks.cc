@@ -90,8 +90,12 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     work.Reject(std::move(c), lift.rejection, lift.detail);
     return false;
   }
-  const CollisionResult lifted = world.CheckLiftedPart(
-      c.instance_id, c.X_B_T_lift.translation() - c.X_B_T_grasp.translation(), c.cloud_label);
+  auto [at, fresh] = work.lifted.try_emplace(c.instance_id);
+  if (fresh) {
+    at->second = world.CheckLiftedPart(
+        c.instance_id, c.X_B_T_lift.translation() - c.X_B_T_grasp.translation(), c.cloud_label);
+  }
+  const CollisionResult& lifted = at->second;
   if (lifted.rejection != Rejection::kNone) {
     work.Reject(std::move(c), lifted.rejection, lifted.detail);
     return false;

@@ -56,6 +56,9 @@ struct Work {
   uint32_t max_rejected = 20;
   /// Annotations analysed for a request's own gripper, by part type (GraspsFor).
   std::map<std::string, std::vector<ModelGrasp>> own_grasps;
+  /// GraspWorld::CheckLiftedPart by instance id: the same for every candidate of a part (the
+  /// lift is straight up by the request's lift height).
+  std::map<std::string, CollisionResult> lifted;
   void Reject(Candidate c, Rejection why, std::string detail);
   /// Appends `other` (a later target's work) as if it had been done here after this.
   void Merge(Work&& other);
