@@ -1,0 +1,1 @@
+# cell::supervisor_port (GrpcCellPort); see CMakeLists.txt

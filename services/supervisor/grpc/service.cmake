@@ -1,0 +1,1 @@
+# cell::supervisor_grpc (the Supervisor service); see CMakeLists.txt
