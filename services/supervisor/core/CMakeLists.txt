@@ -16,11 +16,11 @@ cell_cc_library(NAME supervisor_core CORE
   DEPS absl::strings absl::str_format)
 
 if(CELL_BUILD_TESTS)
-  foreach(_name packml event_log part_ledger cycle supervisor)
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/${_name}_test.cc)
-      cell_cc_test(NAME supervisor_${_name}_test
-        SRCS test/${_name}_test.cc $<$<NOT:$<STREQUAL:${_name},packml>>:${CMAKE_CURRENT_SOURCE_DIR}/test/scripted_port.cc>
-        DEPS cell::supervisor_core)
-    endif()
+  # A scripted cell behind the CellPort, for the core's and the adapter's tests.
+  cell_cc_library(NAME supervisor_scripted_port SRCS test/scripted_port.cc
+    PUBLIC_DEPS cell::supervisor_core DEPS absl::strings)
+  foreach(_name packml event_log part_ledger supervisor)
+    cell_cc_test(NAME supervisor_${_name}_test SRCS test/${_name}_test.cc
+      DEPS cell::supervisor_core cell::supervisor_scripted_port)
   endforeach()
 endif()

@@ -93,6 +93,7 @@ RunResult CycleRunner::Run(CycleHost& host) {
     step_started_ = cycle_started_;
     pick_started_ = -1.0;
     compute_s_ = 0.0;
+    compute_by_step_.clear();
     attempt_ = 0;
     recoveries_ = 0;
     shakes_ = 0;
@@ -154,6 +155,7 @@ void CycleRunner::EndCycle(CycleHost& host, CycleKind kind, const std::string& r
   c.reason = reason;
   c.duration_s = std::max(0.0, now - (pick_started_ >= 0 ? pick_started_ : cycle_started_));
   c.compute_s = compute_s_;
+  c.compute_by_step = compute_by_step_;
   c.pick_attempts = attempt_;
   c.recoveries = recoveries_;
   c.started.robot_time_s = cycle_started_;

@@ -27,6 +27,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -166,6 +167,11 @@ class CycleRunner {
   double cycle_started_ = 0.0;  // robot time, first step of the cycle
   double pick_started_ = -1.0;  // robot time, start of the pick (cycle time from here)
   double compute_s_ = 0.0;
+  std::map<Step, double> compute_by_step_;
+  void AddCompute(Step step, double s) {
+    compute_s_ += s;
+    compute_by_step_[step] += s;
+  }
   uint32_t attempt_ = 0;
   uint32_t recoveries_ = 0;
   int failed_picks_ = 0;  // consecutive, across cycles

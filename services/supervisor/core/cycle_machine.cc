@@ -51,7 +51,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       Enter(host, Step::kLocateFixture);
       const absl::StatusOr<StepReport> l = port_.LocateFixture(Stop(host));
       if (!l.ok()) return FromStatus(l.status(), Step::kLocateFixture);
-      compute_s_ += l->compute_s;
+      AddCompute(Step::kLocateFixture, l->compute_s);
       if (!l->ok) return StepFailed(Step::kLocateFixture, l->reason);
       retries_ = 0;
       phase_ = phase_ == Phase::kUnloadLocate ? Phase::kUnload : Phase::kOpenDoor;
@@ -68,7 +68,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       }
       const absl::StatusOr<PickReport> u = port_.Unload(Stop(host));
       if (!u.ok()) return FromStatus(u.status(), Step::kUnload);
-      compute_s_ += u->compute_s;
+      AddCompute(Step::kUnload, u->compute_s);
       if (u->outcome != HoldOutcome::kHeld) {
         return StepFailed(Step::kUnload, absl::StrCat("unload: ", u->reason));
       }
@@ -83,7 +83,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       Enter(host, Step::kPlaceOnConveyor);
       const absl::StatusOr<StepReport> p = port_.PlaceOnConveyor(Stop(host));
       if (!p.ok()) return FromStatus(p.status(), Step::kPlaceOnConveyor);
-      compute_s_ += p->compute_s;
+      AddCompute(Step::kPlaceOnConveyor, p->compute_s);
       if (!p->ok) return StepFailed(Step::kPlaceOnConveyor, p->reason);
       retries_ = 0;
       const std::optional<PartRecord> part = ledger_.At(Location::kGripper);
@@ -111,7 +111,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       Enter(host, Step::kLoad);
       const absl::StatusOr<StepReport> l = port_.Load(Stop(host));
       if (!l.ok()) return FromStatus(l.status(), Step::kLoad);
-      compute_s_ += l->compute_s;
+      AddCompute(Step::kLoad, l->compute_s);
       if (!l->ok) {
         const absl::StatusOr<bool> h = port_.Holding();
         if (h.ok() && !*h) {

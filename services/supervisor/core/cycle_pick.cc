@@ -86,7 +86,7 @@ std::optional<RunResult> CycleRunner::AdvancePick(CycleHost& host) {
       const absl::StatusOr<LookReport> look = port_.LookIntoBin(
           [this, &host](int step) { Enter(host, static_cast<Step>(step)); }, Stop(host));
       if (!look.ok()) return FromStatus(look.status(), step_);
-      compute_s_ += look->compute_s;
+      AddCompute(Step::kDetect, look->compute_s);
       if (!look->ok) return StepFailed(step_, look->reason);
       retries_ = 0;
       if (look->parts_found == 0) {
@@ -116,7 +116,7 @@ std::optional<RunResult> CycleRunner::AdvancePick(CycleHost& host) {
       Enter(host, Step::kPlanGrasp);
       const absl::StatusOr<GraspReport> g = port_.PlanGrasps(Stop(host));
       if (!g.ok()) return FromStatus(g.status(), Step::kPlanGrasp);
-      compute_s_ += g->compute_s;
+      AddCompute(Step::kPlanGrasp, g->compute_s);
       options_.clear();
       for (const GraspOption& o : g->options) {
         const bool failed_before =
@@ -149,7 +149,7 @@ std::optional<RunResult> CycleRunner::AdvancePick(CycleHost& host) {
         const GraspOption& o = options_[option_cursor_];
         const absl::StatusOr<StepReport> p = port_.PlanPick(o.index, Stop(host));
         if (!p.ok()) return FromStatus(p.status(), Step::kPlanPick);
-        compute_s_ += p->compute_s;
+        AddCompute(Step::kPlanPick, p->compute_s);
         ++plans_tried_;
         ++option_cursor_;
         if (p->ok) {

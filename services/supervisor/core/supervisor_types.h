@@ -7,6 +7,7 @@
 // Thread safety: value types.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <variant>
 
@@ -164,8 +165,9 @@ struct CycleResult {
   std::string part_type;
   Step failed_step = Step::kNone;
   std::string reason;
-  double duration_s = 0.0;  ///< robot time, cycle start to cycle start pressed
-  double compute_s = 0.0;   ///< wall
+  double duration_s = 0.0;                 ///< robot time, cycle start to cycle start pressed
+  double compute_s = 0.0;                  ///< wall
+  std::map<Step, double> compute_by_step;  ///< wall, the planning calls of each step
   uint32_t pick_attempts = 0;
   uint32_t recoveries = 0;
   Stamp started;
