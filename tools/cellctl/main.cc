@@ -2,6 +2,8 @@
 //   cellctl health ADDRESS      exit 0 SERVING, 1 NOT_SERVING, 3 unreachable (docker HEALTHCHECK)
 //   cellctl status              health and identity of every service
 //   cellctl detect              one wrist-camera frame through DetectParts (table, JSON, PNG)
+//   cellctl start|stop|hold|unhold|suspend|unsuspend|reset|abort|clear, mode, run, watch, ack,
+//           cell                the cell supervisor (supervisor_commands.h)
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -12,6 +14,7 @@
 #include "tools/cellctl/detect.h"
 #include "tools/cellctl/health.h"
 #include "tools/cellctl/services.h"
+#include "tools/cellctl/supervisor_commands.h"
 
 namespace cell::cellctl {
 namespace {
@@ -125,6 +128,65 @@ int main(int argc, char** argv) {
   detect->add_option("--timeout-ms", detect_options.timeout_ms, "deadline of each call")
       ->capture_default_str();
 
+  // The cell supervisor.
+  cell::cellctl::SupervisorOptions sup;
+  auto supervisor_options = [&sup](CLI::App* c) {
+    c->add_option("--supervisor", sup.address, "supervisor host:port")->capture_default_str();
+    c->add_option("--user", sup.user, "who sends it (default cellctl:$USER)");
+    c->add_option("--timeout-ms", sup.timeout_ms, "deadline of each call")->capture_default_str();
+  };
+  std::string reason;
+  std::vector<std::pair<std::string, CLI::App*>> packml;
+  for (const char* name :
+       {"start", "stop", "hold", "unhold", "suspend", "unsuspend", "reset", "abort", "clear"}) {
+    CLI::App* c = app.add_subcommand(
+        name, std::string("send the PackML command ") + name + " to the supervisor" +
+                  (std::string(name) == "clear" || std::string(name) == "reset"
+                       ? " (after a safety stop: by a named person, --user)"
+                       : ""));
+    supervisor_options(c);
+    c->add_option("--reason", reason, "why (recorded as the stop reason)");
+    packml.emplace_back(name, c);
+  }
+  std::string mode_name;
+  CLI::App* mode =
+      app.add_subcommand("mode", "set the PackML unit mode (in STOPPED, IDLE, ABORTED)");
+  mode->add_option("mode", mode_name, "produce, maintenance or manual")->required();
+  supervisor_options(mode);
+  unsigned cycles = 20;
+  bool until_empty = false, detach = false;
+  CLI::App* run = app.add_subcommand(
+      "run",
+      "run production cycles (RESET first when STOPPED or COMPLETE), with a progress line "
+      "and a summary; exit 0 when the run completed");
+  run->add_option("--cycles", cycles, "cycles to run, 0 = until stopped")->capture_default_str();
+  run->add_flag("--until-empty", until_empty, "end the run when the bin is empty");
+  run->add_flag("--detach", detach, "return once started");
+  supervisor_options(run);
+  std::vector<std::string> kinds;
+  bool watch_json = false;
+  int max_events = 0;
+  CLI::App* watch = app.add_subcommand(
+      "watch", "follow the supervisor's events (a status line first) until interrupted");
+  watch
+      ->add_option("--kinds", kinds,
+                   "state, mode, step, pick, cycle, alarm, recovery, status (default: all but "
+                   "step)")
+      ->delimiter(',');
+  watch->add_flag("--json", watch_json, "one JSON object per event");
+  watch->add_option("--max-events", max_events, "stop after this many events (0: never)");
+  supervisor_options(watch);
+  std::string alarm_id, comment;
+  CLI::App* ack = app.add_subcommand("ack", "acknowledge an alarm");
+  ack->add_option("alarm_id", alarm_id, "alarm id, e.g. a-000003")->required();
+  ack->add_option("--comment", comment, "comment");
+  supervisor_options(ack);
+  bool cell_json = false;
+  CLI::App* cell_status = app.add_subcommand(
+      "cell", "the cell's status: PackML state, cycle, counters, cycle times, parts, alarms");
+  cell_status->add_flag("--json", cell_json, "print the status as JSON");
+  supervisor_options(cell_status);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -137,6 +199,22 @@ int main(int argc, char** argv) {
     }
     return cell::cellctl::RunDetect(detect_options, argv[0]);
   }
+  if (sup.timeout_ms <= 0) {
+    std::cerr << "cellctl: --timeout-ms " << sup.timeout_ms << " must be > 0\n";
+    return 2;
+  }
+  if (!cell::common::ValidateAddress(sup.address).ok()) {
+    std::cerr << "cellctl: --supervisor '" << sup.address << "' is not host:port\n";
+    return 2;
+  }
+  for (const auto& [name, c] : packml) {
+    if (c->parsed()) return cell::cellctl::RunPackmlCommand(sup, name, reason);
+  }
+  if (mode->parsed()) return cell::cellctl::RunSetMode(sup, mode_name);
+  if (run->parsed()) return cell::cellctl::RunCycles(sup, cycles, until_empty, detach);
+  if (watch->parsed()) return cell::cellctl::RunWatch(sup, kinds, watch_json, max_events);
+  if (ack->parsed()) return cell::cellctl::RunAcknowledge(sup, alarm_id, comment);
+  if (cell_status->parsed()) return cell::cellctl::RunCellStatus(sup, cell_json);
   if (timeout_ms <= 0) {
     std::cerr << "cellctl: --timeout-ms " << timeout_ms << " must be > 0\n";
     return 2;

@@ -40,6 +40,8 @@ namespace cell::supervisor {
 
 struct CycleConfig {
   std::string part_type = "bracket";  ///< what the bin holds
+  int bin_parts = 20;                 ///< a full bin (a look into a bin believed empty that
+                                      ///< finds parts: the operator brought a new one)
   int plan_attempts = 3;              ///< options tried by PlanPick per look
   int max_failed_picks = 3;           ///< consecutive, then hold and alarm
   int max_shakes = 3;                 ///< per pick, then it counts as a failed pick
@@ -111,6 +113,8 @@ class CycleRunner {
     avoid_.clear();
   }
   int consecutive_failed_picks() const { return failed_picks_; }
+  /// Forgets where the robot stands (a reset: the next step walks to where it needs to be).
+  void ForgetStation() { station_.reset(); }
 
  private:
   enum class Phase {

@@ -89,6 +89,9 @@ std::optional<RunResult> CycleRunner::AdvancePick(CycleHost& host) {
       AddCompute(Step::kDetect, look->compute_s);
       if (!look->ok) return StepFailed(step_, look->reason);
       retries_ = 0;
+      if (look->parts_found > 0 && ledger_.bin_remaining() == 0) {
+        ledger_.NewBin(config_.bin_parts);  // a bin believed empty holds parts: a new one
+      }
       if (look->parts_found == 0) {
         if (shakes_ == 0 && ledger_.bin_remaining() > 0) {
           phase_ = Phase::kShake;  // parts hidden in a pile the camera cannot see into

@@ -140,7 +140,11 @@ Supervisor::Supervisor(const SupervisorConfig& config, CellPort* port)
       packml_(config.initial_mode),
       ledger_view_(config.bin_parts),
       worker_ledger_(config.bin_parts),
-      runner_(std::make_unique<CycleRunner>(*port, worker_ledger_, config.cycle)) {
+      runner_(std::make_unique<CycleRunner>(*port, worker_ledger_, [&config] {
+        CycleConfig c = config.cycle;
+        c.bin_parts = config.bin_parts;
+        return c;
+      }())) {
   {
     absl::MutexLock lock(&mu_);
     state_entered_ = NowStamp();
@@ -249,6 +253,7 @@ void Supervisor::WorkerLoop() {
     switch (state) {
       case State::kResetting: {
         runner_->AcknowledgeFailures();
+        runner_->ForgetStation();
         const absl::StatusOr<StepReport> safe =
             port_.MoveToSafePose([&host] { return host.PauseRequested(); });
         absl::MutexLock lock(&mu_);
