@@ -3,4 +3,5 @@
 # main.cc wires.
 add_subdirectory(core)
 add_subdirectory(grpc)
-cell_cc_binary(NAME cell-supervisor SRCS main.cc DEPS cell::common_grpc cell::supervisor_proto)
+cell_cc_binary(NAME cell-supervisor SRCS main.cc
+  DEPS cell::supervisor_grpc cell::supervisor_port cell::common_grpc spdlog::spdlog)

@@ -8,8 +8,7 @@
 namespace {
 
 // Suites of bench.md that later issues build; asking for one says so instead of measuring a stub.
-const std::map<std::string, std::string> kPlanned = {{"cycle", "the cell supervisor (issue 7)"},
-                                                     {"calibration", "calibration (issue 8)"}};
+const std::map<std::string, std::string> kPlanned = {{"calibration", "calibration (issue 8)"}};
 
 }  // namespace
 
@@ -17,7 +16,7 @@ int main(int argc, char** argv) {
   if (argc >= 2 && kPlanned.count(argv[1]) > 0) {
     std::cerr << "cell-bench: suite '" << argv[1] << "' is not built yet: it comes with "
               << kPlanned.at(argv[1])
-              << ". Available suites: rpc, sim, mbm, motion, pose, perception, grasp\n";
+              << ". Available suites: rpc, sim, mbm, motion, pose, perception, grasp, cycle\n";
     return 2;
   }
   CLI::App app(
@@ -49,6 +48,10 @@ int main(int argc, char** argv) {
       "grasp planning on simulated bins, each best grasp picked in the simulator and judged by its "
       "truth",
       cell::bench::AddGraspSuite);
+  add("cycle",
+      "the whole cell running (tools/cell up): production cycles in fast simulation, each judged "
+      "by the simulator's truth; the bench brings fresh bins and acts as the person on call",
+      cell::bench::AddCycleSuite);
   std::string planned;
   for (const auto& [name, what] : kPlanned) planned += "  " + name + ": " + what + "\n";
   app.footer("Suites still to come:\n" + planned);

@@ -26,5 +26,6 @@ SuiteRun AddMotionSuite(CLI::App& suite);
 SuiteRun AddPoseSuite(CLI::App& suite);
 SuiteRun AddPerceptionSuite(CLI::App& suite);
 SuiteRun AddGraspSuite(CLI::App& suite);
+SuiteRun AddCycleSuite(CLI::App& suite);
 
 }  // namespace cell::bench

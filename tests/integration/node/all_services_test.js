@@ -100,7 +100,15 @@ const SERVICES = [
   {
     id: 'supervisor', bin: 'cell-supervisor',
     own: ['cell.supervisor.v1.Supervisor'],
-    unimplemented: ['cell.supervisor.v1.Supervisor/RunCycles'],
+    // Task plans and the flight recorder are not built yet (issue 7 items 7-8).
+    unimplemented: ['cell.supervisor.v1.Supervisor/ValidateTaskPlan'],
+    // A command without its value is refused naming the field; the cell starts STOPPED.
+    calls: [
+      { rpc: 'cell.supervisor.v1.Supervisor/SendCommand', request: {}, code: 'INVALID_ARGUMENT',
+        details: 'command: PACKML_COMMAND_UNSPECIFIED is not a command' },
+      { rpc: 'cell.supervisor.v1.Supervisor/RunCycles', request: { cycles: 1 },
+        code: 'FAILED_PRECONDITION', details: 'RunCycles needs state IDLE; the state is STOPPED' },
+    ],
     deps: {
       '--robot-address': 'robot-sim',
       '--perception-address': 'perception',
