@@ -144,7 +144,10 @@ void RobotSim::Loop() {
       }
     }
     if (steps > 0) progress_cv_.notify_all();
-    if (steps < 50) std::this_thread::sleep_for(std::chrono::microseconds(500));
+    // std::mutex does not hand over to waiters: a loop that relocks at once (fast mode behind
+    // its target) starved the gRPC handlers past their deadlines and the heartbeat past the
+    // watchdog. A 50 us pause after each batch lets them in (fast mode: ~50x real time, 20 parts).
+    std::this_thread::sleep_for(std::chrono::microseconds(steps < 50 ? 500 : 50));
   }
 }
 

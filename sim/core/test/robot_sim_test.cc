@@ -4,6 +4,7 @@
 #include "sim/core/robot_sim.h"
 
 #include <chrono>
+#include <thread>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -182,6 +183,42 @@ TEST(RobotSimTest, HeartbeatSilenceOf500msStartsTheRetreatToTheSafePose) {
   EXPECT_FALSE(sim->Safety().retreating);
   const Eigen::VectorXd safe = sim->robot().named_poses().at("safe");
   for (int i : ArmIndices(sim->robot())) EXPECT_NEAR(sim->Snapshot().q[i], safe[i], 0.02);
+}
+
+// Fast mode behind its target steps batch after batch; callers (the gRPC handlers: the
+// heartbeat, joint state, payload) still get in between the batches, so a watchdog fed every
+// 100 ms never trips and the trajectory runs on. Before the pause between batches the stepping
+// thread relocked at once: these 30 heartbeats took 28-48 s of wall time instead of 3, the
+// watchdog tripped and the robot retreated. The wall-time bound is a starvation bound, 4x
+// what the loop needs, not a speed measurement.
+TEST(RobotSimTest, FastModeLetsCallersInBetweenItsSteps) {
+  RobotSimOptions o = TestOptions();
+  o.start_thread = true;
+  o.time_mode = TimeMode::kFast;
+  o.fast_max_real_time_factor = 200.0;
+  o.default_parts = {{"bracket", 20}};
+  auto sim = MakeSim(o);
+  ASSERT_TRUE(sim);
+  sim->Heartbeat("supervisor");
+  const Eigen::VectorXd side = testing::SidePose(sim->robot());
+  auto id = sim->StartTrajectory(ArmMove(sim->robot(), sim->Snapshot().q, {side}, 5000.0), {});
+  ASSERT_TRUE(id.ok()) << id.status();
+  const double t0 = sim->sim_time();
+  const auto wall0 = std::chrono::steady_clock::now();
+  bool tripped = false;
+  for (int i = 0; i < 30; ++i) {  // a heartbeat every 100 ms
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    sim->Heartbeat("supervisor");
+    const SafetySnapshot s = sim->Safety();
+    tripped |= s.watchdog_tripped || s.retreating;
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  EXPECT_LT(wall, 12.0) << "30 heartbeats 100 ms apart: the callers waited for the stepping thread";
+  EXPECT_FALSE(tripped) << "the watchdog tripped although fed every 100 ms";
+  EXPECT_TRUE(sim->Snapshot().moving) << "the trajectory was stopped";
+  EXPECT_GT(sim->sim_time() - t0, 3.0) << "fast mode runs faster than real time";
+  sim->DisarmWatchdog();
 }
 
 // Each invalid field is refused naming it and the value, and the declared payload stays as it
