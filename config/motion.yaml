@@ -24,6 +24,7 @@ ik_restarts: 16                  # random IK restarts per target
 path_restarts: 3                 # extra searches for paths with corners (cycle time over ~50 ms)
 carry_velocity_scaling: 0.6      # PlanPick's lift and transfer (a part held by friction)
 carry_acceleration_scaling: 0.25 #   the hand peaks near 2.5 m/s² (7 at full limits; slip check: 2)
+start_bounds_tolerance: 0.05     # a measured start this far past a joint limit counts as on it
 cartesian:
   max_step: 0.002                # TCP translation between interpolated poses, m
   max_rotation_step: 0.02        # TCP rotation between interpolated poses, rad

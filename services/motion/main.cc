@@ -49,6 +49,8 @@ void AddOptions(common::ConfigSchema& schema) {
               "joint velocity limits of PlanPick's lift and transfer (part in hand), fraction")
       .Double("carry_acceleration_scaling", d.carry_acceleration_scaling, 0.01, 1,
               "joint acceleration and jerk limits of PlanPick's lift and transfer, fraction")
+      .Double("start_bounds_tolerance", d.start_bounds_tolerance, 0, 0.5,
+              "a start state this far beyond a joint limit is taken as on it (rad or m)")
       .Int("ik_restarts", d.ik_restarts, 0, 10000,
            "random IK restarts per target for requests with restarts 0")
       .Double("cartesian.max_step", d.cartesian.max_step, 1e-4, 0.05,
@@ -84,6 +86,7 @@ MotionPlannerConfig ConfigFrom(const common::Config& config) {
   c.ik_restarts = static_cast<uint32_t>(config.GetInt("ik_restarts"));
   c.path_restarts = static_cast<int>(config.GetInt("path_restarts"));
   c.carry_velocity_scaling = config.GetDouble("carry_velocity_scaling");
+  c.start_bounds_tolerance = config.GetDouble("start_bounds_tolerance");
   c.carry_acceleration_scaling = config.GetDouble("carry_acceleration_scaling");
   c.cartesian.max_step = config.GetDouble("cartesian.max_step");
   c.cartesian.max_rotation_step = config.GetDouble("cartesian.max_rotation_step");

@@ -333,6 +333,10 @@ struct MotionPlannerConfig {
   /// parts twisted out of the jaws; grasp planning's slip check assumes 2 m/s².
   double carry_velocity_scaling = 1.0;
   double carry_acceleration_scaling = 1.0;
+  /// A start state this far outside a joint's limits (rad, or m for prismatic joints) is taken
+  /// as on the limit, as MoveIt's start_state_max_bounds_error: a measured joint state settles
+  /// a little beyond the limit a motion ended on. Further out: INVALID_ARGUMENT.
+  double start_bounds_tolerance = 0.05;
 };
 
 class MotionPlanner {

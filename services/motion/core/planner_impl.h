@@ -70,9 +70,11 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
                                      const PlanningOptions& options);
 
 /// Group positions from a named joint state covering the group (field path for errors).
+/// Positions within `bounds_tolerance` outside a joint's limits are clamped onto them.
 absl::StatusOr<Eigen::VectorXd> GroupPositions(const MotionPlanner::Impl& impl,
                                                const std::vector<int>& group,
-                                               const JointStateIn& state, const std::string& field);
+                                               const JointStateIn& state, const std::string& field,
+                                               double bounds_tolerance = 1e-9);
 
 /// Index of a link or frame ("" means "tcp"), INVALID_ARGUMENT naming `field`.
 absl::StatusOr<int> TipLink(const MotionPlanner::Impl& impl, const std::string& name,

@@ -48,8 +48,8 @@ absl::StatusOr<int> TipLink(const MotionPlanner::Impl& impl, const std::string& 
 
 absl::StatusOr<Eigen::VectorXd> GroupPositions(const MotionPlanner::Impl& impl,
                                                const std::vector<int>& group,
-                                               const JointStateIn& state,
-                                               const std::string& field) {
+                                               const JointStateIn& state, const std::string& field,
+                                               double bounds_tolerance) {
   const auto& names = impl.robot->actuated_joints();
   const Kinematics& k = *impl.kinematics;
   if (state.position.size() != state.name.size()) {
@@ -77,7 +77,7 @@ absl::StatusOr<Eigen::VectorXd> GroupPositions(const MotionPlanner::Impl& impl,
     }
     for (size_t g = 0; g < group.size(); ++g) {
       if (group[g] != qi) continue;
-      if (v < k.lower()[qi] - 1e-9 || v > k.upper()[qi] + 1e-9) {
+      if (v < k.lower()[qi] - bounds_tolerance || v > k.upper()[qi] + bounds_tolerance) {
         return Invalid(absl::StrFormat("%s.positions[%d] (%s) = %g outside the limits [%g, %g]",
                                        field, i, n, v, k.lower()[qi], k.upper()[qi]));
       }
@@ -290,7 +290,7 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
         return Invalid(absl::StrFormat("start.names[%d] = \"%s\" is not an actuated joint of %s", i,
                                        start.name[i], impl.robot->name()));
       }
-      auto v = GroupPositions(impl, idx, one, "start");
+      auto v = GroupPositions(impl, idx, one, "start", impl.config.start_bounds_tolerance);
       if (!v.ok()) {
         return Invalid(absl::StrReplaceAll(
             std::string(v.status().message()),
@@ -298,7 +298,8 @@ absl::StatusOr<Problem> BuildProblem(const MotionPlanner::Impl& impl, const std:
       }
       p.q_start[idx[0]] = (*v)[0];
     }
-    CELL_ASSIGN_OR_RETURN(Eigen::VectorXd qg, GroupPositions(impl, p.group, start, "start"));
+    CELL_ASSIGN_OR_RETURN(Eigen::VectorXd qg, GroupPositions(impl, p.group, start, "start",
+                                                             impl.config.start_bounds_tolerance));
     for (size_t i = 0; i < p.group.size(); ++i) p.q_start[p.group[i]] = qg[static_cast<int>(i)];
   }
   p.v_start = Eigen::VectorXd::Zero(static_cast<int>(p.group.size()));

@@ -5,6 +5,7 @@
 // malformed requests name their field.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -111,6 +112,35 @@ TEST_F(PlanningTest, PlanToJointsStartsAndEndsWhereAskedAndValidates) {
   EXPECT_TRUE(result->valid) << result->violations.size() << " violations, first at "
                              << (result->violations.empty() ? 0 : result->violations[0].time_s);
   EXPECT_GT(result->states_checked, 10u);
+}
+
+// A measured start a little past a joint limit (a motion that ended on the limit settles a few
+// mrad beyond it) is taken as on the limit, as MoveIt's start_state_max_bounds_error; further
+// out it is refused naming the joint.
+TEST_F(PlanningTest, AStartJustPastAJointLimitIsTakenAsOnIt) {
+  PlanToJointsRequest request;
+  request.group = "arm";
+  request.start = Named("home", false);
+  request.goal = Named("bin_view");
+  request.scene = BinStation();
+  const auto it = std::find(request.start.name.begin(), request.start.name.end(), "arm_joint_4");
+  ASSERT_NE(it, request.start.name.end());
+  const size_t j4 = static_cast<size_t>(it - request.start.name.begin());
+  request.start.position[j4] = -0.004;  // arm_joint_4's limits are [0, 2.4]
+  auto plan = planner_->PlanToJoints(request);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  ASSERT_EQ(plan->outcome, Outcome::kSuccess) << plan->reason;
+  const Segment& s = plan->segments[0];
+  const auto k = std::find(s.joint_names.begin(), s.joint_names.end(), "arm_joint_4");
+  ASSERT_NE(k, s.joint_names.end());
+  EXPECT_EQ(s.trajectory.q.front()[k - s.joint_names.begin()], 0.0) << "clamped onto the limit";
+
+  request.start.position[j4] = -0.2;
+  plan = planner_->PlanToJoints(request);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.status().code(), absl::StatusCode::kInvalidArgument);
+  const std::string field = "start.positions[" + std::to_string(j4) + "] (arm_joint_4)";
+  EXPECT_NE(std::string(plan.status().message()).find(field), std::string::npos) << plan.status();
 }
 
 TEST_F(PlanningTest, SameSeedSamePlan) {
