@@ -79,6 +79,8 @@ class CycleBench {
   std::unique_ptr<simpb::SimControl::Stub> sim_;
   std::vector<CycleRecord> records_;
   std::set<uint64_t> intervened_;  // cycle ids during which a person was needed
+  std::map<uint64_t, int> holds_in_cycle_;
+  static constexpr int kMaxHoldsPerCycle = 3;  // then the person on call stops the run
   int interventions_ = 0;
   int mismatches_ = 0;
   int bins_ = 0, bins_cleared_ = 0, collisions_ = 0;
@@ -250,10 +252,12 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
       if (st.ok()) current_cycle = st->cycle().cycle_id();
     }
     if (s.state() == spb::PACKML_STATE_HELD) {
-      const auto code = s.stop_reason().code();
+      // The reason came with the transition into HOLDING; the status keeps it.
+      absl::StatusOr<spb::CellStatus> st = Status();
+      const spb::StopReason why = st.ok() ? st->stop_reason() : spb::StopReason();
+      const auto code = why.code();
       if (code == spb::STOP_REASON_CODE_SERVICE_UNAVAILABLE) continue;  // resumes by itself
       // The person on call: acknowledge, unhold; the cycle does not count as a success.
-      absl::StatusOr<spb::CellStatus> st = Status();
       if (st.ok()) {
         intervened_.insert(st->cycle().cycle_id() != 0 ? st->cycle().cycle_id()
                                                        : current_cycle + 1);
@@ -265,8 +269,21 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
         }
       }
       ++interventions_;
+      const uint64_t held_cycle = *intervened_.rbegin();
+      if (++holds_in_cycle_[held_cycle] > kMaxHoldsPerCycle) {
+        // The person on call gives up: the cell stays where it is, the run ends.
+        (void)Command(spb::PACKML_COMMAND_STOP, "bench: held repeatedly");
+        CycleRecord rec;
+        rec.cycle_id = held_cycle;
+        rec.bin = bin;
+        rec.reason =
+            absl::StrCat("held ", kMaxHoldsPerCycle + 1, " times: ", s.stop_reason().message());
+        records_.push_back(rec);
+        result = absl::AbortedError(absl::StrCat("cycle ", held_cycle, " ", rec.reason));
+        break;
+      }
       std::fprintf(stderr, "\ncell-bench cycle: HELD (%s): %s; unholding\n",
-                   spb::StopReasonCode_Name(code).c_str(), s.stop_reason().message().c_str());
+                   spb::StopReasonCode_Name(code).c_str(), why.message().c_str());
       if (absl::Status u = Command(spb::PACKML_COMMAND_UNHOLD, "bench operator"); !u.ok()) {
         result = u;
         break;

@@ -6,7 +6,7 @@ cell_cc_library(NAME supervisor_grpc
        ${CMAKE_CURRENT_LIST_DIR}/supervisor_service.cc
   PUBLIC_DEPS cell::supervisor_core cell::supervisor_proto cell::common_proto cell::common_grpc
               prometheus-cpp::core
-  DEPS absl::strings)
+  DEPS absl::strings absl::str_format spdlog::spdlog)
 
 if(CELL_BUILD_TESTS)
   cell_cc_test(NAME supervisor_grpc_test LABELS unit

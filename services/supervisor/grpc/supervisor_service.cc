@@ -3,13 +3,69 @@
 #include <set>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "services/common/grpc/status.h"
 #include "services/supervisor/grpc/convert.h"
+#include "spdlog/spdlog.h"
 
 namespace cell::supervisor {
 namespace {
 
 using common::ToGrpcStatus;
+
+// One log line per event (steps at debug): the supervisor's record of what it did and why.
+void LogEvent(const Event& e) {
+  struct V {
+    void operator()(const StateChanged& s) const {
+      spdlog::info("state {} -> {}{}{}{}", StateName(s.previous), StateName(s.state),
+                   s.command != Command::kUndefined
+                       ? absl::StrCat(" (", CommandName(s.command), " by ", s.user, ")")
+                       : "",
+                   s.stop_reason.message.empty() ? "" : ": ", s.stop_reason.message);
+    }
+    void operator()(const ModeChanged& m) const {
+      spdlog::info("mode {} -> {} by {}", ModeName(m.previous), ModeName(m.mode), m.user);
+    }
+    void operator()(const StepChanged& s) const {
+      spdlog::debug("cycle {} step {} (previous {:.2f} s)", s.cycle_id, StepName(s.step),
+                    s.previous_step_duration_s);
+    }
+    void operator()(const PickResult& p) const {
+      spdlog::info("cycle {} pick {} {}: {}", p.cycle_id, p.attempt, PickKindName(p.result),
+                   p.reason);
+    }
+    void operator()(const CycleResult& c) const {
+      spdlog::info("cycle {} {} in {:.1f} s (compute {:.2f} s, {} picks, {} recoveries){}{}",
+                   c.cycle_id,
+                   c.result == CycleKind::kSucceeded ? "SUCCEEDED"
+                   : c.result == CycleKind::kFailed  ? "FAILED"
+                                                     : "INTERRUPTED",
+                   c.duration_s, c.compute_s, c.pick_attempts, c.recoveries,
+                   c.reason.empty() ? "" : ": ", c.reason);
+    }
+    void operator()(const AlarmEvent& a) const {
+      const char* what = a.transition == AlarmTransition::kRaised         ? "raised"
+                         : a.transition == AlarmTransition::kAcknowledged ? "acknowledged"
+                                                                          : "cleared";
+      if (a.transition == AlarmTransition::kRaised) {
+        spdlog::warn("alarm {} {} (code {}, {}): {}", a.alarm.alarm_id, what, a.alarm.code,
+                     a.alarm.source, a.alarm.message);
+      } else {
+        spdlog::info("alarm {} {}", a.alarm.alarm_id, what);
+      }
+    }
+    void operator()(const RecoveryEvent& r) const {
+      spdlog::info("recovery {} {} {}: {} -> {}{}", r.recovery_id, RecoveryTierName(r.tier),
+                   r.phase == RecoveryPhase::kStarted     ? "started"
+                   : r.phase == RecoveryPhase::kSucceeded ? "succeeded"
+                                                          : "failed",
+                   r.cause, r.action,
+                   r.duration_s > 0 ? absl::StrFormat(" after %.1f s", r.duration_s) : "");
+    }
+    void operator()(const StatusMarker&) const {}
+  };
+  std::visit(V{}, e.body);
+}
 
 grpc::Status NotBuilt(const char* what) {
   return grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
@@ -36,6 +92,7 @@ void SupervisorService::MetricsLoop() {
     const std::vector<Event> events = core_.events().Read(seen, 1024, absl::Milliseconds(500),
                                                           [this] { return shutdown_.load(); });
     for (const Event& e : events) {
+      LogEvent(e);
       metrics_.Observe(e);
       seen = e.sequence;
     }
