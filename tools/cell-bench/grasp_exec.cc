@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -81,6 +82,40 @@ std::string HeldPart(const sim::RobotSim& sim) {
     if (p.location == sim::PartLocationKind::kGripper) return p.id;
   }
   return "";
+}
+
+// The target's true pose in the tcp frame against the one the grasp assumes, up to the part's
+// rotational symmetries (the detector reports any of the symmetric poses).
+std::optional<ExecResult::InHand> InHandError(const sim::RobotSim& sim, const std::string& target,
+                                              const model::PartType& part,
+                                              const Eigen::Isometry3d& X_T_P,
+                                              const std::string& after) {
+  for (const sim::PartTruthValue& p : sim.Truth().parts) {
+    if (p.id != target || p.location != sim::PartLocationKind::kGripper) continue;
+    std::optional<ExecResult::InHand> best;
+    const Eigen::Vector3i& n = part.symmetry_orders;
+    for (int i = 0; i < std::max(1, n.x()); ++i) {
+      for (int j = 0; j < std::max(1, n.y()); ++j) {
+        for (int k = 0; k < std::max(1, n.z()); ++k) {
+          const Eigen::Matrix3d R_sym =
+              (Eigen::AngleAxisd(2 * M_PI * i / std::max(1, n.x()), Eigen::Vector3d::UnitX()) *
+               Eigen::AngleAxisd(2 * M_PI * j / std::max(1, n.y()), Eigen::Vector3d::UnitY()) *
+               Eigen::AngleAxisd(2 * M_PI * k / std::max(1, n.z()), Eigen::Vector3d::UnitZ()))
+                  .toRotationMatrix();
+          Eigen::Isometry3d S = Eigen::Isometry3d::Identity();
+          S.linear() = R_sym;
+          const Eigen::Isometry3d err = X_T_P.inverse() * p.X_tcp_part * S;
+          ExecResult::InHand h;
+          h.after = after;
+          h.shift_mm = 1e3 * err.translation().norm();
+          h.rot_deg = Eigen::AngleAxisd(err.linear()).angle() * 180.0 / M_PI;
+          if (!best || h.rot_deg + h.shift_mm < best->rot_deg + best->shift_mm) best = h;
+        }
+      }
+    }
+    return best;
+  }
+  return std::nullopt;
 }
 
 motion::JointStateIn ArmPose(const model::RobotModel& robot, const std::string& group,
@@ -338,11 +373,22 @@ absl::StatusOr<ExecResult> ExecuteGrasp(sim::RobotSim& sim, const motion::Motion
     out.segments.push_back(run);
     if (s.name == "lift") out.held_after_lift = HeldPart(sim);
     if (s.name == "transfer") out.held_after_transfer = HeldPart(sim);
+    const std::string after = s.kind == motion::SegmentKind::kGripper
+                                  ? (s.gripper.close ? "close" : "")
+                                  : (s.name == "lift" || s.name == "transfer" ? s.name : "");
+    if (!after.empty()) {
+      if (auto h = InHandError(sim, out.target.id, *part, grasp.X_T_P, after)) {
+        out.in_hand.push_back(*h);
+      }
+    }
     if (out.failure != Failure::kNone) break;
   }
   if (out.failure == Failure::kNone) {
     sim.AdvanceForTest(options.hold_s);
     out.held_after_hold = HeldPart(sim);
+    if (auto h = InHandError(sim, out.target.id, *part, grasp.X_T_P, "hold")) {
+      out.in_hand.push_back(*h);
+    }
   }
   const sim::GroundTruth after = sim.Truth();
   for (const std::string& p : after.collision_pairs) {

@@ -91,6 +91,14 @@ struct ExecResult {
   std::vector<std::string> new_collisions;  ///< collision pairs that appeared
   std::vector<SegmentRun> segments;
   double sim_s = 0.0;  ///< sim time of the execution
+  /// The target's true pose in the hand against the grasp's X_T_P (what a placement assumes):
+  /// position and rotation error after the close, the lift, the transfer and the hold (empty
+  /// when the target was not in the jaws then).
+  struct InHand {
+    std::string after;  ///< "close", "lift", "transfer", "hold"
+    double shift_mm = 0.0, rot_deg = 0.0;
+  };
+  std::vector<InHand> in_hand;
 };
 
 /// Plans, runs and judges `grasp`, aiming at the part detected at p_B_target. Errors

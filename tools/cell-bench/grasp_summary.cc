@@ -17,6 +17,8 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
   std::map<grasp::Rejection, uint64_t> rejections;
   std::map<std::string, int> kinds;
   nlohmann::json failures = nlohmann::json::array(), per_scene = nlohmann::json::array();
+  // The held part's true pose against the grasp's X_T_P, by stage (close, lift, ...).
+  std::map<std::string, std::vector<double>> in_hand_shift, in_hand_rot;
   int ok = 0, planned = 0, first_look_no_grasp = 0, shakes = 0;
   for (const Row& r : rows) {
     ok += r.failure == Failure::kNone;
@@ -79,6 +81,11 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
       s["plan_pick_stage_ms"] = {{"setup", t.setup_s * 1e3},   {"ik", t.ik_s * 1e3},
                                  {"search", t.search_s * 1e3}, {"simplify", t.simplify_s * 1e3},
                                  {"timing", t.timing_s * 1e3}, {"validate", t.validate_s * 1e3}};
+      for (const ExecResult::InHand& h : r.exec.in_hand) {
+        s["in_hand"][h.after] = {{"shift_mm", h.shift_mm}, {"rot_deg", h.rot_deg}};
+        in_hand_shift[h.after].push_back(h.shift_mm);
+        in_hand_rot[h.after].push_back(h.rot_deg);
+      }
       nlohmann::json segs = nlohmann::json::array();
       for (const SegmentRun& g : r.exec.segments) segs.push_back({g.name, g.outcome});
       s["segments"] = segs;
@@ -137,6 +144,14 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
              : o.base == "bin" ? std::string("odometry corrected by the refined bin")
                                : std::string("odometry (what the robot believes)"));
   report.Set("target_margin_m", o.target_margin);
+  nlohmann::json in_hand = nlohmann::json::object();
+  for (const auto& [after, v] : in_hand_shift) {
+    in_hand[after] = {{"shift_mm_p50", Percentile(v, 0.5)},
+                      {"shift_mm_p95", Percentile(v, 0.95)},
+                      {"rot_deg_p50", Percentile(in_hand_rot[after], 0.5)},
+                      {"rot_deg_p95", Percentile(in_hand_rot[after], 0.95)}};
+  }
+  report.Set("in_hand_error", in_hand);
   report.Set("per_scene", per_scene);
 }
 
