@@ -21,6 +21,15 @@ if(CELL_BUILD_TESTS)
   # blank does not go over the fixture's pins (README, supervisor). They are not in ctest; run
   # them with `tests/supervisor_port_test --gtest_filter='*Cycle*:*Conveyor*'`.
   set_tests_properties(supervisor_port_test PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  # Perception killed mid-cycle under the real cell-supervisor: HELD, restarted, resumed.
+  cell_cc_test(NAME supervisor_recovery_test
+    SRCS test/supervisor_recovery_test.cc test/service_processes.cc
+    DEPS cell::supervisor_proto cell::sim_proto cell::common_proto cell::common_grpc
+         absl::strings nlohmann_json::nlohmann_json
+    LABELS integration)
+  set_tests_properties(supervisor_recovery_test PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+  set_property(TEST supervisor_recovery_test APPEND PROPERTY ENVIRONMENT
+               "CELL_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
   set_property(TEST supervisor_port_test APPEND PROPERTY ENVIRONMENT
                "CELL_BIN_DIR=${CMAKE_BINARY_DIR}/bin" "GTEST_FILTER=-*Cycle*:*Conveyor*")
 endif()

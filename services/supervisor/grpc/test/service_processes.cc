@@ -51,7 +51,7 @@ std::string BinDir() {
 
 absl::StatusOr<std::unique_ptr<ServiceProcess>> ServiceProcess::Start(
     const std::string& binary, const std::string& config, const std::vector<std::string>& args,
-    const std::string& log_dir, double timeout_s) {
+    const std::string& log_dir, double timeout_s, int grpc_port) {
   const std::string exe = BinDir() + "/" + binary;
   if (access(exe.c_str(), X_OK) != 0) {
     return absl::NotFoundError(absl::StrCat(exe, " is not an executable (build it first)"));
@@ -65,7 +65,7 @@ absl::StatusOr<std::unique_ptr<ServiceProcess>> ServiceProcess::Start(
                                    "--config",
                                    SourceDir() + "/config/" + config,
                                    "--grpc-address",
-                                   "127.0.0.1:0",
+                                   absl::StrCat("127.0.0.1:", grpc_port),
                                    "--metrics-address",
                                    "127.0.0.1:0",
                                    "--ready-file",
@@ -74,7 +74,7 @@ absl::StatusOr<std::unique_ptr<ServiceProcess>> ServiceProcess::Start(
   const pid_t pid = fork();
   if (pid < 0) return absl::InternalError("fork failed");
   if (pid == 0) {
-    const int fd = open(p->log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = open(p->log_path_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
@@ -109,6 +109,13 @@ absl::StatusOr<std::unique_ptr<ServiceProcess>> ServiceProcess::Start(
   }
   return absl::DeadlineExceededError(
       absl::StrCat(binary, " not ready after ", timeout_s, " s:\n", p->LogTail()));
+}
+
+void ServiceProcess::Kill() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGKILL);
+  waitpid(pid_, nullptr, 0);
+  pid_ = -1;
 }
 
 ServiceProcess::~ServiceProcess() {

@@ -22,17 +22,19 @@ class ServiceProcess {
  public:
   /// Starts `binary` (in BinDir()) with --config <SourceDir()>/config/<config>, gRPC and
   /// metrics on port 0, a ready file, and `args`; returns once the ready file names the port
-  /// (at most `timeout_s`). The log goes to `log_dir`/<binary>.log.
-  static absl::StatusOr<std::unique_ptr<ServiceProcess>> Start(const std::string& binary,
-                                                               const std::string& config,
-                                                               const std::vector<std::string>& args,
-                                                               const std::string& log_dir,
-                                                               double timeout_s = 180.0);
+  /// (at most `timeout_s`). The log goes to `log_dir`/<binary>.log (appended to). `grpc_port`
+  /// > 0 listens there instead of on a free port (a restart keeps its address).
+  static absl::StatusOr<std::unique_ptr<ServiceProcess>> Start(
+      const std::string& binary, const std::string& config, const std::vector<std::string>& args,
+      const std::string& log_dir, double timeout_s = 180.0, int grpc_port = 0);
   ~ServiceProcess();
   ServiceProcess(const ServiceProcess&) = delete;
   ServiceProcess& operator=(const ServiceProcess&) = delete;
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  int port() const { return port_; }
+  /// SIGKILL, as a crash: no shutdown, no goodbye to its peers. Returns once it is gone.
+  void Kill();
   const std::string& log_path() const { return log_path_; }
   /// The last `bytes` of the log (for failure messages).
   std::string LogTail(size_t bytes = 3000) const;
