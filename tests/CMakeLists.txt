@@ -34,5 +34,7 @@ cell_script_test(grasp_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/grasp_bench_test.sh ${root} ${bin})
 cell_script_test(cellctl_detect_test LABELS integration
   COMMAND bash ${root}/tests/integration/cellctl_detect_test.sh ${root} ${bin})
+cell_script_test(cellctl_supervisor_test LABELS integration
+  COMMAND bash ${root}/tests/integration/cellctl_supervisor_test.sh ${root} ${bin})
 cell_script_test(pose_bench_test LABELS integration
   COMMAND bash ${root}/tests/integration/pose_bench_test.sh ${root} ${bin})

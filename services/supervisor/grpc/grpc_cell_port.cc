@@ -358,6 +358,7 @@ absl::StatusOr<SafetyReport> GrpcCellPort::Safety() {
   r.protective_stop = s.status() == cpb::SAFETY_STATUS_PROTECTIVE_STOP;
   r.reset_required = s.reset_required();
   r.message = s.message();
+  r.robot_time_s = s.stamp().robot_time_s();
   return r;
 }
 
