@@ -13,6 +13,9 @@ namespace {
 
 constexpr double kMinPrincipalInertia = 1e-8;  // kg·m², floor for degenerate (point) masses
 
+// Torsional friction of a finger pad's elastomer patch (MakeCollider), m.
+constexpr double kPadSpinningFriction = 0.002;
+
 // One Bullet body: a URDF link and every link fixed to it. U is the frame of its first link.
 struct Body {
   std::string name;
@@ -162,6 +165,13 @@ absl::Status MakeCollider(const Body& body, int link_index, RobotBuild& build, S
                                    [&](double f) { return f == tag->friction; });
   collider->setFriction(tag->friction);
   collider->setRestitution(0.0);
+  // Finger pads are elastomer: pressed on a part they flatten into a patch, which holds a
+  // torque about the contact normal (the closing axis). Bullet's contact between a pad and a
+  // curved surface (the bracket's boss is a cylinder) is a single point, which holds none, and
+  // a part gripped on its boss swung in the jaws like a pendulum as soon as the hand tilted.
+  // Spinning friction (m: torque limit per newton of grip) stands for the patch: (2/3) μ R for
+  // R = 6 mm and the pads' μ ≈ 0.5. The other robot links keep none.
+  if (body.name.rfind("finger", 0) == 0) collider->setSpinningFriction(kPadSpinningFriction);
   if (!uniform) {
     collider->setCollisionFlags(collider->getCollisionFlags() |
                                 btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);

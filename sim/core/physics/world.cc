@@ -18,8 +18,8 @@ namespace {
 btScalar CombinedFriction(const btCollisionObject* a, const btCollisionObject* b) {
   return CombineFriction(a->getFriction(), b->getFriction());
 }
-// Rolling and spinning friction are set on parts and solids only, so min() leaves them out of
-// every contact with the robot (the jaws hold a part by Coulomb friction alone).
+// Rolling and spinning friction are set on parts and solids, spinning friction also on the finger
+// pads (their elastomer patch), so min() leaves them out of every other contact with the robot.
 btScalar CombinedSpinning(const btCollisionObject* a, const btCollisionObject* b) {
   return std::min(a->getSpinningFriction(), b->getSpinningFriction());
 }

@@ -62,5 +62,46 @@ TEST_F(ScriptedPickTest, HeldPartSagsOnlyWithoutItsPayload) {
   EXPECT_EQ(Check("held")[PartLocationKind::kGripper], 1);
 }
 
+// The pads' elastomer patch holds a torque about the closing axis: a gripped bracket whose hand
+// turns 57° about the closing axis, so its weight pulls off the contact, stays where the grasp
+// put it (seed 3: 0.29°, 0.3 mm). With point contacts only (no patch) it turned 1.75° and
+// slid 1.5 mm here, and in `cell-bench grasp` parts gripped on the round boss swung tens of
+// degrees in the jaws during transfers.
+TEST_F(ScriptedPickTest, AGrippedPartStaysPutWhenTheHandTurnsAboutTheClosingAxis) {
+  ResetCommand reset;
+  reset.seed = 3;
+  reset.parts = {{"bracket", 3}};
+  ASSERT_TRUE(sim_->Reset(reset).ok());
+  const model::PartType& bracket = *sim_->parts().Find("bracket");
+  Grip(false);
+  const std::optional<PickChoice> pick = ChoosePick(bracket);
+  ASSERT_TRUE(pick.has_value());
+  ASSERT_TRUE(PickAndLift(bracket, *pick));
+  auto in_hand = [this]() -> std::optional<Eigen::Isometry3d> {
+    for (const PartTruthValue& p : sim_->Truth().parts) {
+      if (p.location == PartLocationKind::kGripper) return p.X_tcp_part;
+    }
+    return std::nullopt;
+  };
+  const std::optional<Eigen::Isometry3d> before = in_hand();
+  ASSERT_TRUE(before.has_value());
+  const Eigen::Isometry3d X_B_T = sim_->Snapshot().X_base_tcp;
+  const Eigen::Isometry3d X_B_T_turned = X_B_T * Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitY());
+  const std::optional<Eigen::VectorXd> q_turned =
+      testing::SolveIk(sim_->robot(), X_B_T_turned, Q());
+  ASSERT_TRUE(q_turned.has_value()) << "no IK for the turned hand";
+  const ExecutionProgress p =
+      testing::Execute(*sim_, testing::ArmMove(sim_->robot(), Q(), {*q_turned}, 2.0));
+  sim_->AdvanceForTest(2.0);
+  const std::optional<Eigen::Isometry3d> after = in_hand();
+  ASSERT_TRUE(after.has_value()) << "the part fell out: " << p.message;
+  const Eigen::Isometry3d moved = before->inverse() * *after;
+  const double deg = Eigen::AngleAxisd(moved.linear()).angle() * 180.0 / M_PI;
+  const double mm = 1e3 * moved.translation().norm();
+  std::printf("part in the hand after turning it 57 deg: %.2f deg, %.2f mm\n", deg, mm);
+  EXPECT_LT(deg, 1.0);
+  EXPECT_LT(mm, 1.0);
+}
+
 }  // namespace
 }  // namespace cell::sim
