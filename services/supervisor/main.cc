@@ -31,7 +31,7 @@ void AddOptions(common::ConfigSchema& s) {
       .Path("urdf", "", "robot URDF (sim/assets/robot/humanoid.urdf)")
       .Path("limits", "", "companion limits file of the URDF: named poses")
       .String("part_type", c.cycle.part_type, "part type the bin holds", false)
-      .Int("bin_parts", c.bin_parts, 0, 10000, "parts a full bin is believed to hold")
+      .Int("bin_parts", c.cycle.bin_parts, 0, 10000, "parts a full bin is believed to hold")
       .Enum("initial_mode", "produce", {"produce", "maintenance", "manual"},
             "PackML unit mode at start")
       .Int("plan_attempts", c.cycle.plan_attempts, 1, 100,
@@ -76,7 +76,7 @@ absl::StatusOr<GrpcCellPortOptions> PortOptionsFrom(const common::Config& c) {
 SupervisorConfig SupervisorConfigFrom(const common::Config& c) {
   SupervisorConfig s;
   s.cell_id = c.GetString("cell_id");
-  s.bin_parts = static_cast<int>(c.GetInt("bin_parts"));
+  s.cycle.bin_parts = static_cast<int>(c.GetInt("bin_parts"));
   const std::string mode = c.GetString("initial_mode");
   s.initial_mode = mode == "maintenance" ? Mode::kMaintenance
                    : mode == "manual"    ? Mode::kManual

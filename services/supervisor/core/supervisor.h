@@ -42,8 +42,7 @@ namespace cell::supervisor {
 
 struct SupervisorConfig {
   std::string cell_id = "cell-01";
-  int bin_parts = 20;  ///< parts a full bin is believed to hold
-  CycleConfig cycle;
+  CycleConfig cycle;  ///< cycle.bin_parts: what a full bin is believed to hold
   Mode initial_mode = Mode::kProduce;
   size_t event_capacity = 4096;
   absl::Duration safety_poll = absl::Milliseconds(50);

@@ -138,13 +138,9 @@ Supervisor::Supervisor(const SupervisorConfig& config, CellPort* port)
       port_(*port),
       events_(config.event_capacity),
       packml_(config.initial_mode),
-      ledger_view_(config.bin_parts),
-      worker_ledger_(config.bin_parts),
-      runner_(std::make_unique<CycleRunner>(*port, worker_ledger_, [&config] {
-        CycleConfig c = config.cycle;
-        c.bin_parts = config.bin_parts;
-        return c;
-      }())) {
+      ledger_view_(config.cycle.bin_parts),
+      worker_ledger_(config.cycle.bin_parts),
+      runner_(std::make_unique<CycleRunner>(*port, worker_ledger_, config.cycle)) {
   {
     absl::MutexLock lock(&mu_);
     state_entered_ = NowStamp();
@@ -347,7 +343,7 @@ void Supervisor::WorkerLoop() {
           ClearAlarmsLocked(static_cast<uint32_t>(hold_cause_));
         }
         if (state == State::kUnsuspending && starved_) {
-          worker_ledger_.NewBin(config_.bin_parts);  // the operator brought a full bin
+          worker_ledger_.NewBin(config_.cycle.bin_parts);  // the operator brought a full bin
           ledger_view_ = worker_ledger_;
           starved_ = false;
           ClearAlarmsLocked(static_cast<uint32_t>(StopCode::kStarved));

@@ -252,7 +252,7 @@ TEST_F(SupervisorTest, AnOperatorHoldPausesAtTheNextStepAndUnholdResumesThere) {
 TEST_F(SupervisorTest, AnEmptyBinSuspendsAsStarvedOrCompletesTheRun) {
   port_.SetBinParts(1);
   SupervisorConfig c;
-  c.bin_parts = 1;
+  c.cycle.bin_parts = 1;
   Make(c);
   ToIdle();
   ASSERT_TRUE(sup_->RunCycles(0, false, "test:alice").ok());
