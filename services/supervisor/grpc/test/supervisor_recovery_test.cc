@@ -4,7 +4,8 @@
 // supervisor holds the cycle at the step that needs perception (SERVICE_UNAVAILABLE, robot
 // still, part kept), perception is started again on the same port (as the launcher or compose
 // would), and the supervisor unholds by itself and goes on with the same step. Judged by the
-// simulator's truth: the part is still in the gripper, none on the floor.
+// simulator's truth: the part is still in the gripper, and no part fell to the floor during
+// the outage and the recovery.
 //
 // (The cycle itself does not complete over the real services yet, see README; this test stops
 // once the cycle went on after the recovery.)
@@ -13,6 +14,8 @@
 
 #include <chrono>
 #include <memory>
+#include <set>
+#include <string>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
@@ -138,6 +141,20 @@ TEST_F(SupervisorRecoveryTest, PerceptionKilledMidCycleHoldsAndTheCycleResumesWh
       },
       600);
   ASSERT_TRUE(walking) << "no pick held a part; supervisor log in " << supervisor_->log_path();
+  // Parts a failed pick dropped before this point are the grasp's failures (cell-bench counts
+  // them); this test judges the recovery, which must lose none.
+  std::set<std::string> on_floor_before;
+  {
+    auto before = common::Call(*sim_control_, &spb::SimControl::Stub::GetGroundTruth,
+                               spb::GetGroundTruthRequest{}, Short());
+    ASSERT_TRUE(before.ok());
+    for (const auto& p : before->parts()) {
+      if (p.location() == common::v1::PART_LOCATION_FLOOR) on_floor_before.insert(p.part_id());
+    }
+  }
+  if (!on_floor_before.empty()) {
+    std::printf("%zu part(s) dropped by failed picks before the outage\n", on_floor_before.size());
+  }
   perception_->Kill();
   const auto killed = Clock::now();
 
@@ -160,7 +177,9 @@ TEST_F(SupervisorRecoveryTest, PerceptionKilledMidCycleHoldsAndTheCycleResumesWh
   int in_gripper = 0;
   for (const auto& p : truth->parts()) {
     in_gripper += p.location() == common::v1::PART_LOCATION_GRIPPER;
-    EXPECT_NE(p.location(), common::v1::PART_LOCATION_FLOOR) << p.part_id();
+    if (p.location() == common::v1::PART_LOCATION_FLOOR) {
+      EXPECT_TRUE(on_floor_before.count(p.part_id())) << p.part_id() << " dropped while held";
+    }
   }
   EXPECT_EQ(in_gripper, 1) << "the part is kept while the cell is held";
 
@@ -202,7 +221,9 @@ TEST_F(SupervisorRecoveryTest, PerceptionKilledMidCycleHoldsAndTheCycleResumesWh
                        spb::GetGroundTruthRequest{}, Short());
   ASSERT_TRUE(truth.ok());
   for (const auto& p : truth->parts()) {
-    EXPECT_NE(p.location(), common::v1::PART_LOCATION_FLOOR) << p.part_id() << " lost";
+    if (p.location() == common::v1::PART_LOCATION_FLOOR) {
+      EXPECT_TRUE(on_floor_before.count(p.part_id())) << p.part_id() << " lost in the recovery";
+    }
   }
 }
 
