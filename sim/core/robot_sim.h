@@ -213,6 +213,18 @@ class RobotSim {
                                   double* seat_pos_error, double* seat_rot_error) const;
   /// Ids of the parts both jaws touch in the last step's contacts.
   std::set<int> HeldPartsLocked() const;
+  /// Adds what the robot presses on in the last step to `strongest` (the largest force per
+  /// pair): links against solids, parts other than a held one and other links, and a held part
+  /// against anything but the robot; over 5 N. Keys: "finger_left_link ~ part-12",
+  /// "held part-03 ~ part-12".
+  void AddRobotContactsLocked(std::map<std::string, double>* strongest) const;
+  /// The running trajectory's contacts, strongest first ("; on the way the robot pressed on
+  /// finger_left_link ~ part-12 (41 N at most)"), "" when none. Appended to tracking failures
+  /// so a blocked motion names its obstacle.
+  std::string RobotContactsLocked() const;
+  /// " (joint_3 off by 0.02 at 1.1, effort 40 of 87, limits [-2.9, 2.9])": the joint furthest
+  /// from the running trajectory's last sample.
+  std::string WorstJointLocked() const;
 
   absl::Status ResetLocked(const ResetCommand& command);
 

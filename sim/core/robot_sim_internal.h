@@ -1,6 +1,7 @@
 #pragma once
 // Private state of RobotSim shared by its implementation files.
 
+#include <map>
 #include <string>
 
 #include "sim/core/robot_sim.h"
@@ -22,6 +23,8 @@ struct RobotSim::ActiveTrajectory {
   bool cancel_requested = false;
   bool retreat = false;
   ExecutionProgress progress;
+  /// Strongest robot contact per pair during this trajectory (AddRobotContactsLocked), N.
+  std::map<std::string, double> contacts;
   Eigen::Isometry3d X_base_tcp_desired = Eigen::Isometry3d::Identity();
 };
 

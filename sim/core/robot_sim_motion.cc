@@ -1,5 +1,11 @@
 // RobotSim: trajectory execution, progress, retreat and the gripper inside the control loop.
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "sim/core/physics/world.h"
@@ -53,6 +59,7 @@ void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
     max_err = std::max(max_err, std::abs(p.joint_error[k]));
   }
   p.max_joint_error = std::max(p.max_joint_error, max_err);
+  if (std::fmod(now, 0.01) < world_->time_step()) AddRobotContactsLocked(&a.contacts);
   const auto tcp_des = robot_->ForwardKinematics(q_des, "tcp");
   const auto tcp = robot_->ForwardKinematics(q, "tcp");
   if (tcp_des.ok() && tcp.ok()) {
@@ -64,9 +71,10 @@ void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
   p.sim_time = now;
 
   if (a.options.path_tolerance > 0 && p.tcp_error > a.options.path_tolerance) {
-    FinishTrajectoryLocked(ExecutionOutcome::kTrackingError,
-                           absl::StrCat("tcp error ", p.tcp_error * 1000, " mm > ",
-                                        a.options.path_tolerance * 1000, " mm at t=", t, " s"));
+    FinishTrajectoryLocked(
+        ExecutionOutcome::kTrackingError,
+        absl::StrCat("tcp error ", p.tcp_error * 1000, " mm > ", a.options.path_tolerance * 1000,
+                     " mm at t=", t, " s", RobotContactsLocked()));
     return;
   }
   if (a.options.stop_on_object_lost && !gripper_->holding) {
@@ -88,9 +96,10 @@ void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
       return;
     }
     if (t - a.sampler.duration() > settle * a.options.speed_scaling) {
-      FinishTrajectoryLocked(ExecutionOutcome::kGoalNotReached,
-                             absl::StrCat("joint error ", max_err, " > goal tolerance ", goal,
-                                          " after ", settle, " s"));
+      FinishTrajectoryLocked(
+          ExecutionOutcome::kGoalNotReached,
+          absl::StrCat("joint error ", max_err, " > goal tolerance ", goal, " after ", settle, " s",
+                       WorstJointLocked(), RobotContactsLocked()));
       return;
     }
   }
@@ -255,4 +264,80 @@ void RobotSim::UpdateGripperLocked(double& finger_force) {
   }
 }
 
+}  // namespace cell::sim
+
+namespace cell::sim {
+std::string RobotSim::WorstJointLocked() const {
+  if (trajectory_ == nullptr) return "";
+  const ActiveTrajectory& a = *trajectory_;
+  const ExecutionProgress& p = a.progress;
+  size_t worst = 0;
+  for (size_t k = 0; k < p.joint_error.size(); ++k) {
+    if (std::abs(p.joint_error[k]) > std::abs(p.joint_error[worst])) worst = k;
+  }
+  if (worst >= p.joint_error.size()) return "";
+  const std::string& joint = robot_->actuated_joints()[a.indices[worst]];
+  std::string out =
+      absl::StrCat(" (", joint, " off by ", p.joint_error[worst], " at ", p.positions[worst],
+                   " moving ", p.velocities[worst], "/s, effort ", p.efforts[worst]);
+  if (const model::Joint* j = robot_->FindJoint(joint); j != nullptr) {
+    absl::StrAppend(&out, " of ", j->limits.effort, ", limits [", j->limits.lower, ", ",
+                    j->limits.upper, "]");
+  }
+  return out + ")";
+}
+
+void RobotSim::AddRobotContactsLocked(std::map<std::string, double>* strongest) const {
+  // Only a part the gripper holds is expected contact (open jaws touching one on both sides are
+  // not holding it).
+  const std::set<int> held = gripper_->holding ? HeldPartsLocked() : std::set<int>{};
+  std::map<int, std::string> part_names;
+  for (const PartRecord& r : part_records_) part_names[r.body] = r.id;
+  auto name = [&](const std::string& body) -> std::string {
+    if (body.rfind("part:", 0) == 0) {
+      const int id = std::atoi(body.c_str() + 5);
+      auto it = part_names.find(id);
+      return it != part_names.end() ? it->second : body;
+    }
+    const size_t colon = body.find(':');
+    return colon == std::string::npos ? body : body.substr(colon + 1);
+  };
+  std::map<std::string, double>& pairs = *strongest;
+  for (const Contact& c : world_->Contacts()) {
+    const bool a_link = c.body_a.rfind("link:", 0) == 0;
+    const bool b_link = c.body_b.rfind("link:", 0) == 0;
+    auto is_held = [&](const std::string& body) {
+      return body.rfind("part:", 0) == 0 && held.count(std::atoi(body.c_str() + 5)) > 0;
+    };
+    if (!a_link && !b_link) {
+      // The held part caught on something drags the arm too.
+      const bool a_held = is_held(c.body_a), b_held = is_held(c.body_b);
+      if (a_held == b_held || c.normal_force <= 5.0) continue;
+      double& f = pairs["held " + name(a_held ? c.body_a : c.body_b) + " ~ " +
+                        name(a_held ? c.body_b : c.body_a)];
+      f = std::max(f, c.normal_force);
+      continue;
+    }
+    const std::string& link = a_link ? c.body_a : c.body_b;
+    const std::string& other = a_link ? c.body_b : c.body_a;
+    if (is_held(other)) continue;
+    if (c.normal_force <= 5.0) continue;
+    double& f = pairs[name(link) + " ~ " + name(other)];
+    f = std::max(f, c.normal_force);
+  }
+}
+
+std::string RobotSim::RobotContactsLocked() const {
+  if (trajectory_ == nullptr || trajectory_->contacts.empty()) return "";
+  const std::map<std::string, double>& pairs = trajectory_->contacts;
+  std::vector<std::pair<double, std::string>> sorted;
+  for (const auto& [pair, f] : pairs) sorted.emplace_back(f, pair);
+  std::sort(sorted.rbegin(), sorted.rend());
+  std::string out = "; on the way the robot pressed on ";
+  for (size_t i = 0; i < sorted.size() && i < 4; ++i) {
+    absl::StrAppend(&out, i > 0 ? ", " : "", sorted[i].second, " (",
+                    static_cast<int>(std::lround(sorted[i].first)), " N at most)");
+  }
+  return out;
+}
 }  // namespace cell::sim

@@ -51,8 +51,14 @@ TEST(SelfContactTest, AnUpperArmDrivenIntoTheChestStillCollides) {
   s.AdvanceForTest(0.2);
   Eigen::VectorXd into = q;
   into[testing::ArmIndices(s.robot())[2]] -= 0.4;  // the shoulder swings the arm inwards
-  testing::Execute(s, testing::ArmMove(s.robot(), s.Snapshot().q, {into}, 1.0));
+  const ExecutionProgress p =
+      testing::Execute(s, testing::ArmMove(s.robot(), s.Snapshot().q, {into}, 1.0));
   EXPECT_GT(s.Truth().robot_collisions, 0u);
+  // The blocked motion says where it is blocked and what it pressed on.
+  EXPECT_EQ(p.outcome, ExecutionOutcome::kGoalNotReached) << p.message;
+  EXPECT_NE(p.message.find("arm_joint_2 off by"), std::string::npos) << p.message;
+  EXPECT_NE(p.message.find("pressed on torso ~ arm_link_3"), std::string::npos) << p.message;
+  std::printf("%s\n", p.message.c_str());
 }
 
 }  // namespace
