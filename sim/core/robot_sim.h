@@ -217,9 +217,14 @@ class RobotSim {
   /// pair): links against solids, parts other than a held one and other links, and a held part
   /// against anything but the robot; over 5 N. Keys: "finger_left_link ~ part-12",
   /// "held part-03 ~ part-12".
-  void AddRobotContactsLocked(std::map<std::string, double>* strongest) const;
+  struct StrongestContact {
+    double force = 0.0;                             ///< N
+    Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< where, at that force
+  };
+  void AddRobotContactsLocked(std::map<std::string, StrongestContact>* strongest) const;
   /// The running trajectory's contacts, strongest first ("; on the way the robot pressed on
-  /// finger_left_link ~ part-12 (41 N at most)"), "" when none. Appended to tracking failures
+  /// finger_left_link ~ part-12 (41 N at most, at (0.61, -0.12, 0.85) m in world)"), "" when
+  /// none. Appended to tracking failures
   /// so a blocked motion names its obstacle.
   std::string RobotContactsLocked() const;
   /// " (joint_3 off by 0.02 at 1.1, effort 40 of 87, limits [-2.9, 2.9])": the joint furthest

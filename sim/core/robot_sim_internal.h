@@ -24,7 +24,7 @@ struct RobotSim::ActiveTrajectory {
   bool retreat = false;
   ExecutionProgress progress;
   /// Strongest robot contact per pair during this trajectory (AddRobotContactsLocked), N.
-  std::map<std::string, double> contacts;
+  std::map<std::string, StrongestContact> contacts;
   Eigen::Isometry3d X_base_tcp_desired = Eigen::Isometry3d::Identity();
 };
 

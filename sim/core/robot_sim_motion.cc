@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "sim/core/physics/world.h"
 #include "sim/core/robot_sim.h"
 #include "sim/core/robot_sim_internal.h"
@@ -287,7 +288,7 @@ std::string RobotSim::WorstJointLocked() const {
   return out + ")";
 }
 
-void RobotSim::AddRobotContactsLocked(std::map<std::string, double>* strongest) const {
+void RobotSim::AddRobotContactsLocked(std::map<std::string, StrongestContact>* strongest) const {
   // Only a part the gripper holds is expected contact (open jaws touching one on both sides are
   // not holding it).
   const std::set<int> held = gripper_->holding ? HeldPartsLocked() : std::set<int>{};
@@ -302,7 +303,11 @@ void RobotSim::AddRobotContactsLocked(std::map<std::string, double>* strongest) 
     const size_t colon = body.find(':');
     return colon == std::string::npos ? body : body.substr(colon + 1);
   };
-  std::map<std::string, double>& pairs = *strongest;
+  std::map<std::string, StrongestContact>& pairs = *strongest;
+  auto keep = [&](const std::string& key, const Contact& c) {
+    StrongestContact& k = pairs[key];
+    if (c.normal_force > k.force) k = {c.normal_force, c.p_W};
+  };
   for (const Contact& c : world_->Contacts()) {
     const bool a_link = c.body_a.rfind("link:", 0) == 0;
     const bool b_link = c.body_b.rfind("link:", 0) == 0;
@@ -313,30 +318,31 @@ void RobotSim::AddRobotContactsLocked(std::map<std::string, double>* strongest) 
       // The held part caught on something drags the arm too.
       const bool a_held = is_held(c.body_a), b_held = is_held(c.body_b);
       if (a_held == b_held || c.normal_force <= 5.0) continue;
-      double& f = pairs["held " + name(a_held ? c.body_a : c.body_b) + " ~ " +
-                        name(a_held ? c.body_b : c.body_a)];
-      f = std::max(f, c.normal_force);
+      keep(
+          "held " + name(a_held ? c.body_a : c.body_b) + " ~ " + name(a_held ? c.body_b : c.body_a),
+          c);
       continue;
     }
     const std::string& link = a_link ? c.body_a : c.body_b;
     const std::string& other = a_link ? c.body_b : c.body_a;
     if (is_held(other)) continue;
     if (c.normal_force <= 5.0) continue;
-    double& f = pairs[name(link) + " ~ " + name(other)];
-    f = std::max(f, c.normal_force);
+    keep(name(link) + " ~ " + name(other), c);
   }
 }
 
 std::string RobotSim::RobotContactsLocked() const {
   if (trajectory_ == nullptr || trajectory_->contacts.empty()) return "";
-  const std::map<std::string, double>& pairs = trajectory_->contacts;
   std::vector<std::pair<double, std::string>> sorted;
-  for (const auto& [pair, f] : pairs) sorted.emplace_back(f, pair);
+  for (const auto& [pair, c] : trajectory_->contacts) sorted.emplace_back(c.force, pair);
   std::sort(sorted.rbegin(), sorted.rend());
   std::string out = "; on the way the robot pressed on ";
   for (size_t i = 0; i < sorted.size() && i < 4; ++i) {
-    absl::StrAppend(&out, i > 0 ? ", " : "", sorted[i].second, " (",
-                    static_cast<int>(std::lround(sorted[i].first)), " N at most)");
+    const Eigen::Vector3d& p = trajectory_->contacts.at(sorted[i].second).p_W;
+    absl::StrAppend(
+        &out, i > 0 ? ", " : "", sorted[i].second, " (",
+        static_cast<int>(std::lround(sorted[i].first)),
+        absl::StrFormat(" N at most, at (%.3f, %.3f, %.3f) m in world)", p.x(), p.y(), p.z()));
   }
   return out;
 }
