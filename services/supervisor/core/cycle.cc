@@ -98,6 +98,7 @@ RunResult CycleRunner::Run(CycleHost& host) {
     recoveries_ = 0;
     shakes_ = 0;
     retries_ = 0;
+    retry_step_ = Step::kNone;
     avoid_.clear();
     options_.clear();
   }
@@ -109,7 +110,11 @@ RunResult CycleRunner::Run(CycleHost& host) {
       r.step = step_;
       return r;
     }
-    if (std::optional<RunResult> r = Advance(host)) return *r;
+    host_ = &host;
+    if (std::optional<RunResult> r = Advance(host)) {
+      if (r->exit != RunExit::kPaused) EndStepRecovery(false);
+      return *r;
+    }
     if (phase_ == Phase::kDone) {
       phase_ = Phase::kIdle;
       return RunResult{};
@@ -131,7 +136,11 @@ RunResult CycleRunner::Finish(CycleHost& host) {
       r.step = step_;
       return r;
     }
-    if (std::optional<RunResult> r = Advance(host)) return *r;
+    host_ = &host;
+    if (std::optional<RunResult> r = Advance(host)) {
+      if (r->exit != RunExit::kPaused) EndStepRecovery(false);
+      return *r;
+    }
     if (phase_ == Phase::kIdle) return RunResult{};
   }
 }

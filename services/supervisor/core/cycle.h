@@ -147,8 +147,16 @@ class CycleRunner {
   std::optional<RunResult> AdvanceMachine(CycleHost& host);
   // Walks to `station` unless the robot is believed there (WALK_TO_BIN / WALK_TO_CNC).
   std::optional<RunResult> EnsureAt(CycleHost& host, Station station);
-  // A robot step that reported ok=false: retried step_retries times, then kStepFailed.
+  // A robot step that reported ok=false: retried step_retries times (each retry a task-tier
+  // recovery "step_failed_<step>", so the reason is in the events and the log), then
+  // kStepFailed.
   std::optional<RunResult> StepFailed(Step step, const std::string& reason);
+  // A robot step succeeded: when it is the step being retried, its retries end (the pending
+  // retry recovery succeeded). Steps run in between (LOAD re-localizes before it inserts
+  // again) leave the count alone, so a LOAD that keeps failing gives up after step_retries.
+  void StepDone(Step step);
+  // Ends a pending retry recovery (when the step gave up or the run left the cycle).
+  void EndStepRecovery(bool succeeded);
   // Enters `step` (reports the previous step's duration).
   void Enter(CycleHost& host, Step step);
   // Maps a port status to an exit (nullopt for OK).
@@ -180,8 +188,11 @@ class CycleRunner {
   uint32_t recoveries_ = 0;
   int failed_picks_ = 0;  // consecutive, across cycles
   int shakes_ = 0;
-  int retries_ = 0;  // of the current robot step
+  int retries_ = 0;                // of retry_step_
+  Step retry_step_ = Step::kNone;  // the robot step that failed last and is being retried
   std::string recovery_id_;
+  std::string step_recovery_id_;  // the retry of a failed robot step in progress
+  CycleHost* host_ = nullptr;     // of the Run / Finish in progress (StepFailed reports to it)
   std::vector<GraspOption> options_;
   size_t option_cursor_ = 0;
   int plans_tried_ = 0;

@@ -37,7 +37,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
         const absl::StatusOr<StepReport> d = port_.SetDoor(true, Stop(host));
         if (!d.ok()) return FromStatus(d.status(), Step::kOpenDoor);
         if (!d->ok) return StepFailed(Step::kOpenDoor, d->reason);
-        retries_ = 0;
+        StepDone(Step::kOpenDoor);
       }
       phase_ = phase_ == Phase::kUnloadOpenDoor ? Phase::kUnloadLocate : Phase::kLoad;
       return std::nullopt;
@@ -53,7 +53,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       if (!l.ok()) return FromStatus(l.status(), Step::kLocateFixture);
       AddCompute(Step::kLocateFixture, l->compute_s);
       if (!l->ok) return StepFailed(Step::kLocateFixture, l->reason);
-      retries_ = 0;
+      StepDone(Step::kLocateFixture);
       phase_ = phase_ == Phase::kUnloadLocate ? Phase::kUnload : Phase::kOpenDoor;
       return std::nullopt;
     }
@@ -72,7 +72,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       if (u->outcome != HoldOutcome::kHeld) {
         return StepFailed(Step::kUnload, absl::StrCat("unload: ", u->reason));
       }
-      retries_ = 0;
+      StepDone(Step::kUnload);
       (void)ledger_.Move(Location::kFixture, Location::kGripper, Stage::kMachined);
       phase_ = Phase::kPlaceOnConveyor;
       return std::nullopt;
@@ -85,7 +85,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       if (!p.ok()) return FromStatus(p.status(), Step::kPlaceOnConveyor);
       AddCompute(Step::kPlaceOnConveyor, p->compute_s);
       if (!p->ok) return StepFailed(Step::kPlaceOnConveyor, p->reason);
-      retries_ = 0;
+      StepDone(Step::kPlaceOnConveyor);
       const std::optional<PartRecord> part = ledger_.At(Location::kGripper);
       (void)ledger_.Move(Location::kGripper, Location::kConveyor, Stage::kMachined);
       if (part) {
@@ -126,7 +126,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
         phase_ = Phase::kLocate;  // re-localize and insert again
         return StepFailed(Step::kLoad, absl::StrCat("load: ", l->reason));
       }
-      retries_ = 0;
+      StepDone(Step::kLoad);
       (void)ledger_.Move(Location::kGripper, Location::kFixture, Stage::kBlank);
       phase_ = Phase::kClamp;
       return std::nullopt;
@@ -136,7 +136,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       const absl::StatusOr<StepReport> c = port_.SetClamp(true);
       if (!c.ok()) return FromStatus(c.status(), Step::kClamp);
       if (!c->ok) return StepFailed(Step::kClamp, c->reason);
-      retries_ = 0;
+      StepDone(Step::kClamp);
       phase_ = Phase::kCloseDoor;
       return std::nullopt;
     }
@@ -145,7 +145,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       const absl::StatusOr<StepReport> d = port_.SetDoor(false, Stop(host));
       if (!d.ok()) return FromStatus(d.status(), Step::kCloseDoor);
       if (!d->ok) return StepFailed(Step::kCloseDoor, d->reason);
-      retries_ = 0;
+      StepDone(Step::kCloseDoor);
       phase_ = Phase::kCycleStart;
       return std::nullopt;
     }
@@ -154,7 +154,7 @@ std::optional<RunResult> CycleRunner::AdvanceMachine(CycleHost& host) {
       const absl::StatusOr<StepReport> s = port_.PressCycleStart(Stop(host));
       if (!s.ok()) return FromStatus(s.status(), Step::kCycleStart);
       if (!s->ok) return StepFailed(Step::kCycleStart, s->reason);
-      retries_ = 0;
+      StepDone(Step::kCycleStart);
       (void)ledger_.SetStage(Location::kFixture, Stage::kMachining);
       EndCycle(host, CycleKind::kSucceeded, "");
       return std::nullopt;

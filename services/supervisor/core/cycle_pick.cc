@@ -21,22 +21,53 @@ std::optional<RunResult> CycleRunner::EnsureAt(CycleHost& host, Station station)
   const absl::StatusOr<StepReport> r = port_.Walk(station, Stop(host));
   if (!r.ok()) return FromStatus(r.status(), step);
   if (!r->ok) return StepFailed(step, r->reason);
-  retries_ = 0;
+  StepDone(step);
   station_ = station;
   return std::nullopt;
 }
 
 std::optional<RunResult> CycleRunner::StepFailed(Step step, const std::string& reason) {
+  if (step != retry_step_) {  // another step's retries are over
+    EndStepRecovery(false);
+    retries_ = 0;
+    retry_step_ = step;
+  }
   if (retries_ < config_.step_retries) {
     ++retries_;
+    EndStepRecovery(false);  // the previous retry did not help
+    if (host_ != nullptr) {
+      std::string cause = absl::AsciiStrToLower(StepName(step));
+      step_recovery_id_ =
+          host_->OnRecoveryStarted("step_failed_" + cause,
+                                   absl::StrCat("retry ", StepName(step), " (", retries_, " of ",
+                                                config_.step_retries, ") after: ", reason),
+                                   cycle_id_);
+      ++recoveries_;
+    }
     return std::nullopt;  // the phase is unchanged: the step runs again
   }
+  EndStepRecovery(false);
   retries_ = 0;
+  retry_step_ = Step::kNone;
   RunResult r;
   r.exit = RunExit::kStepFailed;
   r.step = step;
   r.reason = reason;
   return r;
+}
+
+void CycleRunner::StepDone(Step step) {
+  // A step that a failed one needs first (LOAD re-localizes) does not end LOAD's retries.
+  if (step != retry_step_) return;
+  retries_ = 0;
+  retry_step_ = Step::kNone;
+  EndStepRecovery(true);
+}
+
+void CycleRunner::EndStepRecovery(bool succeeded) {
+  if (step_recovery_id_.empty() || host_ == nullptr) return;
+  host_->OnRecoveryEnded(step_recovery_id_, succeeded);
+  step_recovery_id_.clear();
 }
 
 std::optional<RunResult> CycleRunner::PickFailed(CycleHost& host, PickKind kind,
@@ -88,7 +119,7 @@ std::optional<RunResult> CycleRunner::AdvancePick(CycleHost& host) {
       if (!look.ok()) return FromStatus(look.status(), step_);
       AddCompute(Step::kDetect, look->compute_s);
       if (!look->ok) return StepFailed(step_, look->reason);
-      retries_ = 0;
+      StepDone(step_);
       if (look->parts_found > 0 && ledger_.bin_remaining() == 0) {
         ledger_.NewBin(config_.bin_parts);  // a bin believed empty holds parts: a new one
       }

@@ -16,6 +16,11 @@ void ScriptedPort::ScriptGraspCounts(std::vector<int> counts) {
   grasp_counts_.assign(counts.begin(), counts.end());
 }
 
+void ScriptedPort::ScriptLoadFailures(int n) {
+  absl::MutexLock lock(&mu_);
+  load_failures_ = n;
+}
+
 void ScriptedPort::SetDown(const std::string& service, bool down) {
   absl::MutexLock lock(&mu_);
   if (down) {
@@ -286,6 +291,12 @@ absl::StatusOr<StepReport> ScriptedPort::Load(const StopFn&) {
   if (!holding_ || fixture_ || !door_open_) {
     r.ok = false;
     r.reason = "nothing held, fixture occupied or door closed";
+    return r;
+  }
+  if (load_failures_ > 0) {
+    --load_failures_;
+    r.ok = false;
+    r.reason = "insertion blocked 2 mm above the seat";
     return r;
   }
   holding_ = false;

@@ -142,6 +142,37 @@ TEST_F(SupervisorTest, ThreeFailedPicksHoldAtTheSafePoseWithAnAlarm) {
   EXPECT_TRUE(sup_->Status().alarms.empty()) << "cleared and acknowledged";
 }
 
+// A LOAD that fails with the part still held re-localizes the fixture and inserts again, once
+// (step_retries 1): the localization succeeding in between does not start the count again, so
+// the cell holds instead of trying for ever with a part drifting in the jaws. Each retry is a
+// task-level recovery that carries the step's reason.
+TEST_F(SupervisorTest, AFailingLoadIsRetriedOnceThenHoldsDespiteTheRelocalization) {
+  port_.ScriptLoadFailures(2);
+  ToIdle();
+  ASSERT_TRUE(sup_->RunCycles(1, false, "test:alice").ok());
+  ASSERT_TRUE(WaitForState(State::kHeld)) << StateName(sup_->Status().state);
+  EXPECT_EQ(port_.Count("Load"), 2);
+  EXPECT_EQ(port_.Count("LocateFixture"), 2) << "located, then again before the retry";
+  EXPECT_TRUE(port_.holding()) << "the part is kept";
+  const StatusSnapshot s = sup_->Status();
+  EXPECT_THAT(s.stop_reason.message, HasSubstr("insertion blocked"));
+  std::vector<RecoveryEvent> retries;
+  for (const RecoveryEvent& r : EventsOf<RecoveryEvent>()) {
+    if (r.cause == "step_failed_load") retries.push_back(r);
+  }
+  ASSERT_EQ(retries.size(), 2u) << "started, then failed";
+  EXPECT_EQ(retries[0].phase, RecoveryPhase::kStarted);
+  EXPECT_EQ(retries[0].tier, RecoveryTier::kTask);
+  EXPECT_THAT(retries[0].action, HasSubstr("retry LOAD (1 of 1) after: load: insertion blocked"));
+  EXPECT_EQ(retries[1].phase, RecoveryPhase::kFailed);
+
+  // After the person's UNHOLD the insertion works: the retry count started afresh.
+  ASSERT_TRUE(sup_->SendCommand(Command::kUnhold, "test:bob", "").ok());
+  ASSERT_TRUE(WaitForState(State::kComplete)) << StateName(sup_->Status().state);
+  EXPECT_EQ(port_.Count("Load"), 3);
+  EXPECT_EQ(sup_->Status().counters.cycles_succeeded, 1u);
+}
+
 TEST_F(SupervisorTest, NoGraspShakesTheBinAndLooksAgain) {
   port_.ScriptGraspCounts({0, 0});
   ToIdle();
