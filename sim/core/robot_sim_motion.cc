@@ -79,7 +79,8 @@ void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
     return;
   }
   if (a.options.stop_on_object_lost && !gripper_->holding) {
-    FinishTrajectoryLocked(ExecutionOutcome::kObjectLost, "the gripper lost its object");
+    FinishTrajectoryLocked(ExecutionOutcome::kObjectLost,
+                           "the gripper lost its object" + RobotContactsLocked());
     return;
   }
   if (a.cancel_requested) {
