@@ -30,6 +30,9 @@ max_covered: 0.12                # hidden by parts above it: COVERED
 max_free_space_violation: 0.1
 max_position_stddev: 0.002       # m
 max_rotation_stddev: 0.02        # rad
+max_out_of_view: 1.0             # model fraction beyond the image border (less the margin) above
+                                 # which a part is OUT_OF_VIEW; 1 = never (see README)
+view_margin_px: 8                # px kept clear along the image border
 voxel: 0.0                       # m, voting sampling; 0 = the models' sampling
 refine_voxel: 0.003              # m, ICP sampling
 scene_cloud_voxel: 0.003         # m, returned scene cloud

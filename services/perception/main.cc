@@ -84,6 +84,11 @@ void AddOptions(common::ConfigSchema& schema) {
               "position uncertainty beyond which an instance is UNCERTAIN_POSE, m")
       .Double("max_rotation_stddev", d.max_rotation_stddev, 0.0, 1.0,
               "rotation uncertainty beyond which an instance is UNCERTAIN_POSE, rad")
+      .Double("max_out_of_view", d.max_out_of_view, 0.0, 1.0,
+              "fraction of a part's model beyond the image border (less view_margin_px) above "
+              "which it is OUT_OF_VIEW (its neighbours there are unseen)")
+      .Double("view_margin_px", d.view_margin_px, 0.0, 200.0,
+              "band along the image border counted as out of view, px")
       .Double("voxel", d.voxel, 0.0, kMaxVoxel,
               "scene sampling for pose voting, m; 0 = the part models' sampling")
       .Double("refine_voxel", d.refine_voxel, 0.0005, kMaxVoxel,
@@ -120,6 +125,8 @@ DetectorConfig DetectorConfigFrom(const common::Config& c) {
   d.max_free_space_violation = c.GetDouble("max_free_space_violation");
   d.max_position_stddev = c.GetDouble("max_position_stddev");
   d.max_rotation_stddev = c.GetDouble("max_rotation_stddev");
+  d.max_out_of_view = c.GetDouble("max_out_of_view");
+  d.view_margin_px = c.GetDouble("view_margin_px");
   d.voxel = static_cast<float>(c.GetDouble("voxel"));
   d.refine_voxel = static_cast<float>(c.GetDouble("refine_voxel"));
   d.scene_cloud_voxel = static_cast<float>(c.GetDouble("scene_cloud_voxel"));

@@ -153,8 +153,9 @@ absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOption
   b->library_ = std::make_unique<perception::ModelLibrary>(lo);
   CELL_ASSIGN_OR_RETURN(b->model_, LoadBracket(*b->library_, *b->bracket_));
   b->segmenter_ = perception::MakeGeometricSegmenter();
-  b->detector_ = std::make_unique<perception::Detector>(*b->library_, *b->segmenter_,
-                                                        perception::DetectorConfig());
+  perception::DetectorConfig dc;
+  dc.max_out_of_view = o.max_out_of_view;
+  b->detector_ = std::make_unique<perception::Detector>(*b->library_, *b->segmenter_, dc);
   motion::MotionPlannerConfig mc;
   mc.urdf_path = o.root + "/sim/assets/robot/humanoid.urdf";
   mc.limits_path = o.root + "/sim/assets/robot/limits.yaml";
@@ -272,6 +273,19 @@ absl::StatusOr<bool> GraspBench::RunLook(const BenchScene& scene, Row& row) {
   row.cloud_points = seen.cloud.points.size();
   row.pickable = 0;
   for (const grasp::PartIn& p : seen.parts) row.pickable += p.pickable;
+  row.undetected.clear();
+  {
+    const sim::GroundTruth truth = source_->sim().Truth();
+    for (const sim::PartTruthValue& t : truth.parts) {
+      if (t.location != sim::PartLocationKind::kBin) continue;
+      const Eigen::Vector3d p_B = truth.X_W_base.inverse() * t.X_W_part.translation();
+      bool seen_it = false;
+      for (const grasp::PartIn& p : seen.parts) {
+        seen_it = seen_it || (p.X_B_P.translation() - p_B).norm() < 0.01;
+      }
+      if (!seen_it) row.undetected.push_back(t.id);
+    }
+  }
   if (seen.parts.empty()) {
     row.failure = Failure::kNoGrasp;
     row.reason = "no grasp: perception found no part (" + detected.message + ")";
@@ -414,6 +428,11 @@ SuiteRun AddGraspSuite(CLI::App& suite) {
       .add_option("--max-shakes", o->max_shakes,
                   "after a NO_GRASP the bin is shaken and looked at again, at most this often "
                   "(as the supervisor does; 0: a NO_GRASP fails the scene)")
+      ->capture_default_str();
+  suite
+      .add_option("--max-out-of-view", o->max_out_of_view,
+                  "perception: fraction of a part beyond the image border that makes it "
+                  "OUT_OF_VIEW (1: never)")
       ->capture_default_str();
   suite.add_flag("--reach-sequential", o->reach_sequential,
                  "one ComputeIk call per reachability query (to measure the grouping)");

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "services/grasp/core/grasp_types.h"
+#include "services/perception/core/detector.h"
 #include "tools/cell-bench/grasp_exec.h"
 #include "tools/cell-bench/report.h"
 
@@ -27,6 +28,8 @@ struct GraspOptions {
   bool reach_sequential = false;
   int rejected = 0;    ///< rejected candidates listed per scene
   int max_shakes = 3;  ///< shakes after NO_GRASP before the scene fails
+  /// Perception's OUT_OF_VIEW threshold (DetectorConfig::max_out_of_view).
+  double max_out_of_view = perception::DetectorConfig().max_out_of_view;
 };
 
 /// What one scene gave.
@@ -43,6 +46,9 @@ struct Row {
   int reach_calls = 0;
   int claimed = 0;  ///< cloud points given to the target (--target-margin)
   size_t cloud_points = 0;
+  /// Bin parts (truth at the look) with no detection within 10 mm of them: the planner did
+  /// not know them as parts (only as scene points, where the camera saw them).
+  std::vector<std::string> undetected;
   grasp::Candidate grasp;  ///< the best one, when there is one
   uint32_t generated = 0, returned = 0;
   std::map<std::string, double> stages;

@@ -51,6 +51,7 @@ void Summarize(const std::vector<Row>& rows, const GraspOptions& o, Report& repo
                         {"instances", r.instances},
                         {"pickable", r.pickable},
                         {"cloud_points", r.cloud_points},
+                        {"undetected", r.undetected},
                         {"detect_ms", r.detect_ms},
                         {"plan_grasps_ms", r.plan_ms},
                         {"reachability_ms", r.reach_ms},

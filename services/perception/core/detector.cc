@@ -60,6 +60,8 @@ const char* RejectionName(Rejection r) {
       return "GRASP_SIDE_HIDDEN";
     case Rejection::kUncertainPose:
       return "UNCERTAIN_POSE";
+    case Rejection::kOutOfView:
+      return "OUT_OF_VIEW";
   }
   return "UNKNOWN";
 }

@@ -35,6 +35,7 @@ enum class Rejection {
   kOutsideRoi,
   kGraspSideHidden,
   kUncertainPose,
+  kOutOfView,
 };
 const char* RejectionName(Rejection r);
 
@@ -103,6 +104,10 @@ struct DetectorConfig {
   double max_free_space_violation = 0.1;  ///< above: FREE_SPACE_VIOLATION
   double max_position_stddev = 0.002;     ///< m, above: UNCERTAIN_POSE
   double max_rotation_stddev = 0.02;      ///< rad, above: UNCERTAIN_POSE
+  /// Fraction of the model's points (all of them, seen or not) that may project outside the
+  /// image shrunk by view_margin_px before the instance is OUT_OF_VIEW.
+  double max_out_of_view = 1.0;
+  double view_margin_px = 8.0;
   float voxel = 0.0f;                ///< scene sampling for voting, m; 0 = the models' sampling
   float refine_voxel = 0.003f;       ///< scene sampling for ICP and the returned cloud, m
   float scene_cloud_voxel = 0.003f;  ///< returned cloud, m (never finer than refine_voxel)

@@ -1,6 +1,7 @@
 // Stages of Detector::Detect: request checks, de-duplication, ranking (detector_internal.h).
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "Eigen/Eigenvalues"
 #include "Eigen/LU"
@@ -147,6 +148,23 @@ double GraspSideFacing(const PartModel& m, const Eigen::Isometry3d& X_BP,
   return best;
 }
 
+// Fraction of the model's points (seen or hidden) whose projection falls outside the image
+// shrunk by `margin_px`, or behind the camera.
+double OutOfView(const PartModel& m, const Eigen::Isometry3d& X_BP, const DetectRequest& r,
+                 double margin_px) {
+  if (m.points.empty()) return 0.0;
+  const Eigen::Isometry3d X_CP = r.X_BC.inverse() * X_BP;
+  const double w = r.intrinsics.width, h = r.intrinsics.height;
+  size_t out = 0;
+  for (const Eigen::Vector3f& p : m.points.points) {
+    const std::optional<Eigen::Vector2d> px =
+        ProjectToPixel(r.intrinsics, X_CP * p.cast<double>(), 1e-3);
+    out += !px.has_value() || px->x() < margin_px || px->y() < margin_px ||
+           px->x() > w - 1 - margin_px || px->y() > h - 1 - margin_px;
+  }
+  return static_cast<double>(out) / static_cast<double>(m.points.size());
+}
+
 }  // namespace
 
 std::vector<Instance> Rank(const std::vector<Candidate>& candidates, const DetectRequest& request,
@@ -176,6 +194,7 @@ std::vector<Instance> Rank(const std::vector<Candidate>& candidates, const Detec
       height.push_back(-(c.centroid_B - request.X_BC.translation()).norm());
     }
     const double facing = GraspSideFacing(*c.model, in.X_BP, view_B);
+    const double out_of_view = OutOfView(*c.model, in.X_BP, request, config.view_margin_px);
     const double covered = v.facing > 0 ? static_cast<double>(v.occluded) / v.facing : 1.0;
     if (v.score < min_score) {
       in.rejection = Rejection::kLowScore;
@@ -199,6 +218,11 @@ std::vector<Instance> Rank(const std::vector<Candidate>& candidates, const Detec
       in.rejection_detail =
           absl::StrFormat("position σ %.1f mm, rotation σ %.2f°", 1e3 * in.position_stddev,
                           in.rotation_stddev * 180.0 / M_PI);
+    } else if (out_of_view > config.max_out_of_view) {
+      in.rejection = Rejection::kOutOfView;
+      in.rejection_detail =
+          absl::StrFormat("%.0f %% of the part lies beyond the image border (less %.0f px)",
+                          100.0 * out_of_view, config.view_margin_px);
     } else if (facing < kGraspSideMinCos) {
       in.rejection = Rejection::kGraspSideHidden;
       in.rejection_detail = "no annotated grasp side faces the camera";

@@ -157,6 +157,8 @@ v1::InstanceRejection RejectionToProto(Rejection rejection) {
       return v1::INSTANCE_REJECTION_GRASP_SIDE_HIDDEN;
     case Rejection::kUncertainPose:
       return v1::INSTANCE_REJECTION_UNCERTAIN_POSE;
+    case Rejection::kOutOfView:
+      return v1::INSTANCE_REJECTION_OUT_OF_VIEW;
   }
   return v1::INSTANCE_REJECTION_UNSPECIFIED;
 }
@@ -179,6 +181,8 @@ const char* RejectionLabel(Rejection rejection) {
       return "grasp_side_hidden";
     case Rejection::kUncertainPose:
       return "uncertain_pose";
+    case Rejection::kOutOfView:
+      return "out_of_view";
   }
   return "unspecified";
 }

@@ -171,6 +171,49 @@ TEST_F(DetectorTest, SceneCloudIsLabelledByInstance) {
   EXPECT_TRUE(any_rejected_with_reason) << "a bin of 20 always has covered parts";
 }
 
+// The camera at bin_view sees less than the whole bin: parts cut by the image border have
+// unseen neighbours beyond it. With max_out_of_view 0.3, every instance with more than 30 % of
+// its model beyond the border (less the margin) is OUT_OF_VIEW and none of the pickable is.
+TEST_F(DetectorTest, PartsMostlyBeyondTheImageBorderAreOutOfView) {
+  DetectorConfig config;
+  config.max_out_of_view = 0.3;
+  const Detector detector(*library_, *segmenter_, config);
+  auto frame = Capture(*sim_, 3);
+  ASSERT_TRUE(frame.ok());
+  DetectRequest r = RequestFor(*frame);
+  r.include_rejected = true;
+  auto result = detector.Detect(r);
+  ASSERT_TRUE(result.ok()) << result.status();
+  const PartModel& m = *library_->Find("bracket");
+  auto beyond = [&](const Instance& in) {
+    const Eigen::Isometry3d X_CP = r.X_BC.inverse() * in.X_BP;
+    int out = 0;
+    for (const Eigen::Vector3f& p : m.points.points) {
+      const auto px = ProjectToPixel(r.intrinsics, X_CP * p.cast<double>(), 1e-3);
+      const double margin = config.view_margin_px;
+      out += !px || px->x() < margin || px->y() < margin ||
+             px->x() > r.intrinsics.width - 1 - margin ||
+             px->y() > r.intrinsics.height - 1 - margin;
+    }
+    return static_cast<double>(out) / static_cast<double>(m.points.size());
+  };
+  int out_of_view = 0, pickable = 0;
+  for (const Instance& in : result->instances) {
+    if (in.rejection == Rejection::kOutOfView) {
+      ++out_of_view;
+      EXPECT_GT(beyond(in), 0.3);
+      EXPECT_NE(in.rejection_detail.find("beyond the image border"), std::string::npos)
+          << in.rejection_detail;
+    }
+    if (in.rejection == Rejection::kNone) {
+      ++pickable;
+      EXPECT_LE(beyond(in), 0.3);
+    }
+  }
+  EXPECT_GT(out_of_view, 0);
+  EXPECT_GT(pickable, 0);
+}
+
 TEST_F(DetectorTest, AnEmptyBinIsAResultNotAnError) {
   auto empty = MakeSim(true, 0);
   ASSERT_NE(empty, nullptr);

@@ -163,7 +163,8 @@ TEST(Enums, EveryOutcomeAndRejectionHasItsProtoValueAndLabel) {
       {Rejection::kFreeSpaceViolation, v1::INSTANCE_REJECTION_FREE_SPACE_VIOLATION},
       {Rejection::kOutsideRoi, v1::INSTANCE_REJECTION_OUTSIDE_ROI},
       {Rejection::kGraspSideHidden, v1::INSTANCE_REJECTION_GRASP_SIDE_HIDDEN},
-      {Rejection::kUncertainPose, v1::INSTANCE_REJECTION_UNCERTAIN_POSE}};
+      {Rejection::kUncertainPose, v1::INSTANCE_REJECTION_UNCERTAIN_POSE},
+      {Rejection::kOutOfView, v1::INSTANCE_REJECTION_OUT_OF_VIEW}};
   for (const auto& [core, proto] : rejections) {
     EXPECT_EQ(RejectionToProto(core), proto);
     // The metric label is the proto name without its prefix, in lower case.
