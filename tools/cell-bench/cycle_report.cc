@@ -151,7 +151,8 @@ void Fill(const CycleSummary& s, const std::vector<CycleRecord>& records, Report
                          {"compute_s", r.compute_s},
                          {"pick_attempts", r.pick_attempts},
                          {"recoveries", r.recoveries},
-                         {"seat_error_mm", r.seat_error_mm}});
+                         {"seat_error_mm", r.seat_error_mm},
+                         {"in_hand", r.in_hand}});
     if (!r.success) {
       failures.push_back({{"cycle", r.cycle_id}, {"bin", r.bin}, {"reason", r.reason}});
       ++by_reason[r.reason.substr(0, r.reason.find(':'))];

@@ -24,6 +24,10 @@ struct CycleRecord {
   uint32_t pick_attempts = 0;
   uint32_t recoveries = 0;
   double seat_error_mm = 0;
+  /// The part in the gripper by the simulator's truth at each step change after the pick:
+  /// "WALK_TO_CNC: part-07 held, 0.4 mm / 0.2 deg from the pick", "LOAD: part-07 left the
+  /// gripper during LOCATE_FIXTURE (now FLOOR)".
+  std::vector<std::string> in_hand;
 };
 
 struct CycleSummary {

@@ -18,7 +18,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -27,6 +29,7 @@
 #include <thread>
 #include <vector>
 
+#include "Eigen/Geometry"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "cell/sim/v1/sim.grpc.pb.h"
@@ -72,6 +75,8 @@ class CycleBench {
   // Runs one bin; returns when its run ended (COMPLETE) or the cell cannot go on.
   absl::Status RunBin(int bin, long cycles);
   void Judge(const spb::CycleResult& r, int bin);
+  // At a step change: where the part the robot picked is, by the simulator's truth.
+  void TrackInHand(uint64_t cycle, spb::CycleStep step);
 
   const CycleOptions o_;
   const CommonOptions c_;
@@ -85,9 +90,64 @@ class CycleBench {
   int mismatches_ = 0;
   int bins_ = 0, bins_cleared_ = 0, collisions_ = 0;
   double sim_s_ = 0;
+  // TrackInHand's state: the part picked in this cycle, its pose in the tcp after the pick,
+  // the step it was last seen held in, and the notes per cycle.
+  std::string held_part_;
+  Eigen::Isometry3d X_tcp_part_at_pick_ = Eigen::Isometry3d::Identity();
+  std::string held_since_step_;
+  std::map<uint64_t, std::vector<std::string>> in_hand_;
 };
 
 common::CallOptions Short() { return {.timeout = std::chrono::seconds(10)}; }
+
+Eigen::Isometry3d FromPose(const common::v1::Pose& p) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(p.translation().x(), p.translation().y(), p.translation().z());
+  X.linear() =
+      Eigen::Quaterniond(p.rotation().w(), p.rotation().x(), p.rotation().y(), p.rotation().z())
+          .normalized()
+          .toRotationMatrix();
+  return X;
+}
+
+void CycleBench::TrackInHand(uint64_t cycle, spb::CycleStep step) {
+  auto truth = common::Call(*sim_, &simpb::SimControl::Stub::GetGroundTruth,
+                            simpb::GetGroundTruthRequest{}, Short());
+  if (!truth.ok()) return;
+  const std::string step_name = spb::CycleStep_Name(step).substr(strlen("CYCLE_STEP_"));
+  const simpb::PartTruth* held = nullptr;
+  for (const simpb::PartTruth& p : truth->parts()) {
+    if (p.location() == common::v1::PART_LOCATION_GRIPPER) held = &p;
+  }
+  std::vector<std::string>& notes = in_hand_[cycle];
+  if (held_part_.empty()) {
+    if (held == nullptr) return;
+    held_part_ = held->part_id();  // just picked
+    X_tcp_part_at_pick_ = FromPose(held->x_tcp_part());
+    held_since_step_ = step_name;
+    notes.push_back(absl::StrCat(step_name, ": ", held_part_, " picked"));
+    std::fprintf(stderr, "\ncell-bench cycle: %s\n", notes.back().c_str());
+    return;
+  }
+  const simpb::PartTruth* mine = nullptr;
+  for (const simpb::PartTruth& p : truth->parts()) {
+    if (p.part_id() == held_part_) mine = &p;
+  }
+  if (held != nullptr && held->part_id() == held_part_) {
+    const Eigen::Isometry3d d = X_tcp_part_at_pick_.inverse() * FromPose(held->x_tcp_part());
+    notes.push_back(absl::StrFormat("%s: %s held, %.1f mm / %.1f deg from the pick", step_name,
+                                    held_part_, 1e3 * d.translation().norm(),
+                                    Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI));
+    std::fprintf(stderr, "\ncell-bench cycle: %s\n", notes.back().c_str());
+    held_since_step_ = step_name;
+    return;
+  }
+  notes.push_back(absl::StrFormat(
+      "%s: %s left the gripper during %s (now %s)", step_name, held_part_, held_since_step_,
+      mine != nullptr ? common::v1::PartLocation_Name(mine->location()).substr(14) : "gone"));
+  std::fprintf(stderr, "\ncell-bench cycle: %s\n", notes.back().c_str());
+  held_part_.clear();
+}
 
 absl::StatusOr<spb::CellStatus> CycleBench::Status() {
   auto r = common::Call(*sup_, &spb::Supervisor::Stub::GetStatus, spb::GetStatusRequest{}, Short());
@@ -178,6 +238,7 @@ void CycleBench::Judge(const spb::CycleResult& r, int bin) {
   rec.pick_attempts = r.pick_attempts();
   rec.recoveries = r.recoveries();
   rec.supervisor_result = spb::CycleResultKind_Name(r.result());
+  rec.in_hand = in_hand_[r.cycle_id()];
   if (r.result() != spb::CYCLE_RESULT_KIND_SUCCEEDED) {
     rec.reason = absl::StrCat(spb::CycleStep_Name(r.failed_step()), ": ", r.reason());
   } else {
@@ -214,7 +275,10 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
 
   grpc::ClientContext watch;
   spb::WatchEventsRequest w;
-  for (auto k : {spb::EVENT_KIND_STATE_CHANGED, spb::EVENT_KIND_CYCLE_RESULT}) w.add_kinds(k);
+  for (auto k : {spb::EVENT_KIND_STATE_CHANGED, spb::EVENT_KIND_CYCLE_RESULT,
+                 spb::EVENT_KIND_STEP_CHANGED}) {
+    w.add_kinds(k);
+  }
   auto reader = sup_->WatchEvents(&watch, w);
   spb::RunCyclesRequest r;
   r.set_cycles(static_cast<uint32_t>(cycles));
@@ -239,8 +303,13 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
     }
   });
   while (reader->Read(&e)) {
+    if (e.has_step_changed()) {
+      TrackInHand(e.step_changed().cycle_id(), e.step_changed().step());
+      continue;
+    }
     if (e.has_cycle_result()) {
       Judge(e.cycle_result(), bin);
+      held_part_.clear();
       deadline = Clock::now() + std::chrono::duration<double>(o_.cycle_timeout_s);
       Progress("cycle", static_cast<long>(records_.size()), o_.cycles);
       continue;
@@ -277,7 +346,8 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
         rec.cycle_id = held_cycle;
         rec.bin = bin;
         rec.reason =
-            absl::StrCat("held ", kMaxHoldsPerCycle + 1, " times: ", s.stop_reason().message());
+            absl::StrCat("held ", kMaxHoldsPerCycle + 1, " times: ", why.message());
+        rec.in_hand = in_hand_[held_cycle];
         records_.push_back(rec);
         result = absl::AbortedError(absl::StrCat("cycle ", held_cycle, " ", rec.reason));
         break;
