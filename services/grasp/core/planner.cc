@@ -393,7 +393,16 @@ absl::StatusOr<PlacementOut> GraspPlanner::PlanPlacement(const PlacementIn& in) 
   PlacementRequestIn request = in.request;
   request.part = part->second.type;
   PlacementOut out = m.placement->Plan(request, in.gripper);
-  if (!out.ok || in.reachability == nullptr) return out;
+  if (!out.ok) return out;
+  if (const std::optional<SlipResult> slip =
+          internal::SlipAtPlace(m, part->second, in.gripper, request, out);
+      slip.has_value() && slip->rejection != Rejection::kNone) {
+    out.ok = false;
+    out.reasons.push_back(slip->rejection);
+    out.message = absl::StrCat("the part would turn in the jaws at the place pose: ", slip->detail);
+    return out;
+  }
+  if (in.reachability == nullptr) return out;
   std::vector<Reachability::Query> queries(3);
   queries[0].X_B_T = out.X_B_T_preplace;
   queries[1].X_B_T = out.X_B_T_place;

@@ -3,6 +3,7 @@ cell_cc_library(NAME grasp_core CORE
   SRCS ${CMAKE_CURRENT_LIST_DIR}/planner.cc
        ${CMAKE_CURRENT_LIST_DIR}/planner_checks.cc
        ${CMAKE_CURRENT_LIST_DIR}/planner_rank.cc
+       ${CMAKE_CURRENT_LIST_DIR}/planner_place_slip.cc
   PUBLIC_DEPS cell::grasp_collision cell::grasp_geometry cell::model
   DEPS absl::strings absl::str_format Threads::Threads)
 if(CELL_BUILD_TESTS)

@@ -2,10 +2,12 @@
 // Private pieces of the GraspPlanner (planner.h): the loaded model and the per-request steps.
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "services/grasp/core/planner.h"
+#include "services/grasp/core/slip.h"
 
 namespace cell::grasp::internal {
 
@@ -30,6 +32,13 @@ struct Model {
 
 /// Loads part meshes and analyses/samples the model grasps for every configured gripper.
 absl::Status PrepareParts(Model& model);
+
+/// The pick's slip check (slip.h) for the part held as request.X_T_P at the place pose of
+/// `out` (turned there from request.X_B_T_hold when given); nullopt when the jaws would not
+/// touch the part model as the grasp holds it (nothing to check).
+std::optional<SlipResult> SlipAtPlace(const Model& m, const PreparedPart& part,
+                                      const Gripper& gripper, const PlacementRequestIn& request,
+                                      const PlacementOut& out);
 
 struct Work;
 

@@ -252,6 +252,40 @@ TEST_F(PlannerTest, AntipodalAboveGlancingAndCentredAboveOffCentre) {
 // A part standing on its end: every annotated grasp approaches sideways, through what the part
 // stands among, and is refused; the same grasps turned about their closing axis (same contacts)
 // come from above. Without turns (roll_steps 0) the outcome is NO_GRASP.
+// The pick's slip check again where the part is put down: the block held 6 cm off its centre
+// of mass by a top grasp would turn in the jaws over the belt (weight torque m g 0.06 =
+// 1.35 N·m about the closing axis, far above the pads' torsional friction), so PlanPlacement
+// refuses that hold with SLIP_TORQUE; the centred hold is placed.
+TEST_F(PlannerTest, PlacementRefusesAHoldThatWouldTurnInTheJawsAtThePlacePose) {
+  const std::vector<ModelGrasp>* grasps = planner_->ModelGrasps("block", "parallel_90");
+  ASSERT_NE(grasps, nullptr);
+  auto place = [&](const std::string& name) -> absl::StatusOr<PlacementOut> {
+    for (const ModelGrasp& g : *grasps) {
+      if (g.name != name) continue;
+      GraspPlanner::PlacementIn in;
+      in.part_type = "block";
+      in.gripper = planner_->config().grippers.at("parallel_90");
+      in.request.X_T_P = g.X_P_T.inverse();
+      in.request.grasp_width = g.contact.width;
+      in.request.target = PlacementRequestIn::Target::kConveyor;
+      in.request.X_B_conveyor =
+          Eigen::Translation3d(0.1, 0.6, 0.85) * Eigen::Isometry3d::Identity();
+      return planner_->PlanPlacement(in);
+    }
+    return absl::NotFoundError(name);
+  };
+  auto centred = place("centred");
+  ASSERT_TRUE(centred.ok()) << centred.status();
+  EXPECT_TRUE(centred->ok) << centred->message;
+  auto off = place("off_centre");
+  ASSERT_TRUE(off.ok()) << off.status();
+  EXPECT_FALSE(off->ok);
+  EXPECT_NE(std::find(off->reasons.begin(), off->reasons.end(), Rejection::kSlipTorque),
+            off->reasons.end());
+  EXPECT_NE(off->message.find("turn in the jaws at the place pose: slip torque"), std::string::npos)
+      << off->message;
+}
+
 TEST_F(PlannerTest, GraspsTurnedAboutTheirClosingAxisTakeAPartOnItsEndFromAbove) {
   FakeReach reach;
   PlanGraspsIn in = RequestOnEnd();
