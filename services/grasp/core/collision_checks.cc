@@ -69,8 +69,8 @@ CollisionResult World::FirstHit(const std::vector<QueryShape>& shapes, const std
   CollisionResult result;
   auto hits = [&](const QueryShape& q, const Obstacle& o) {
     if (q.geometry == nullptr || !q.box_bin.intersects(o.box_bin)) return false;
-    if (!internal::Collide(*q.geometry, q.X_B, *o.geometry, o.X_B, false).hit) return false;
-    const internal::Hit hit = internal::Collide(*q.geometry, q.X_B, *o.geometry, o.X_B, true);
+    if (!internal::Collide(*q.geometry, q.X_B, o.Geometry(), o.X_B, false).hit) return false;
+    const internal::Hit hit = internal::Collide(*q.geometry, q.X_B, o.Geometry(), o.X_B, true);
     result.rejection = ReasonOf(o.kind);
     result.detail = internal::Detail(q.who, hit.depth, o.what);
     result.obstacle = o.obstacle;
@@ -134,7 +134,7 @@ double World::MinDistance(const std::vector<QueryShape>& shapes, const std::stri
   double best = cap;
   for (const Pair& p : pairs) {
     if (p.bound >= best) break;
-    best = std::min(best, internal::Distance(*p.q->geometry, p.q->X_B, *p.o->geometry, p.o->X_B));
+    best = std::min(best, internal::Distance(*p.q->geometry, p.q->X_B, p.o->Geometry(), p.o->X_B));
     if (best <= 0.0) return 0.0;
   }
   return best;

@@ -3,7 +3,9 @@
 // primitive shapes, swept boxes, axis-aligned culling boxes, point-to-primitive distances, and
 // the GraspWorld's obstacle tables. Not part of the public interface.
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -64,14 +66,28 @@ std::string Detail(const std::string& who, double depth, const std::string& what
 /// queries them). Culling boxes are in the bin frame: the bin's boxes are exact there.
 struct World {
   enum class Kind { kBinWall, kBinFloor, kBinRim, kPart, kScene };
+  /// A geometry built on its first use (a scene chunk's octree: most chunks are never near a
+  /// gripper). Thread-safe: the planner checks two targets at once.
+  struct LazyGeometry {
+    std::once_flag once;
+    std::function<std::shared_ptr<const fcl::CollisionGeometryd>()> build;
+    std::shared_ptr<const fcl::CollisionGeometryd> built;
+  };
   struct Obstacle {
     Kind kind = Kind::kBinWall;
     std::string what;      ///< for details: "the bin wall +x", "part f3-i2"
     std::string obstacle;  ///< CollisionResult::obstacle: "bin_wall_+x", "part:f3-i2"
-    std::shared_ptr<const fcl::CollisionGeometryd> geometry;
+    std::shared_ptr<const fcl::CollisionGeometryd> geometry;  ///< null when `lazy`
+    std::shared_ptr<LazyGeometry> lazy;
     fcl::Transform3d X_B;
     Eigen::AlignedBox3d box_bin;
     uint32_t label = 0;  ///< scene: the cloud label of its points (0: unlabelled)
+
+    const fcl::CollisionGeometryd& Geometry() const {
+      if (geometry != nullptr) return *geometry;
+      std::call_once(lazy->once, [this] { lazy->built = lazy->build(); });
+      return *lazy->built;
+    }
   };
   /// One detected part: its primitives are part_obstacles[first, first + count).
   struct PartGroup {

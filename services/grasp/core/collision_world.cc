@@ -212,7 +212,7 @@ absl::StatusOr<std::unique_ptr<GraspWorld>> GraspWorld::Create(const Bin& bin,
   const double res = options.octree_resolution;
   octomap::OcTree keyer(res);
   struct Chunk {
-    octomap::KeySet keys;
+    std::vector<octomap::OcTreeKey> keys;  // repeats are harmless to the octree
     Eigen::AlignedBox3d box_bin;
   };
   std::map<std::tuple<uint32_t, int, int, int>, Chunk> chunks;
@@ -228,22 +228,26 @@ absl::StatusOr<std::unique_ptr<GraspWorld>> GraspWorld::Create(const Bin& bin,
     if (!keyer.coordToKeyChecked(octomap::point3d(p_B.x(), p_B.y(), p_B.z()), key)) continue;
     const Eigen::Vector3i cell = (p_bin / kChunk).array().floor().cast<int>();
     Chunk& chunk = chunks[{label, cell.x(), cell.y(), cell.z()}];
-    chunk.keys.insert(key);
+    chunk.keys.push_back(key);
     chunk.box_bin.extend(p_bin);
     ++w.scene_points;
   }
-  for (const auto& [id, chunk] : chunks) {
+  for (auto& [id, chunk] : chunks) {
     const uint32_t label = std::get<0>(id);
-    auto tree = std::make_shared<octomap::OcTree>(res);
-    for (const octomap::OcTreeKey& key : chunk.keys) tree->updateNode(key, true, true);
-    tree->updateInnerOccupancy();
     World::Obstacle o;
+    o.lazy = std::make_shared<World::LazyGeometry>();
+    o.lazy->build =
+        [res, keys = std::move(chunk.keys)]() -> std::shared_ptr<const fcl::CollisionGeometryd> {
+      auto tree = std::make_shared<octomap::OcTree>(res);
+      for (const octomap::OcTreeKey& key : keys) tree->updateNode(key, true, true);
+      tree->updateInnerOccupancy();
+      return std::make_shared<fcl::OcTreed>(std::shared_ptr<const octomap::OcTree>(tree));
+    };
     o.kind = World::Kind::kScene;
     o.label = label;
     o.what = label == 0 ? std::string("unexplained scene points")
                         : absl::StrCat("unexplained scene points (label ", label, ")");
     o.obstacle = label == 0 ? std::string("scene") : absl::StrCat("scene:", label);
-    o.geometry = std::make_shared<fcl::OcTreed>(std::shared_ptr<const octomap::OcTree>(tree));
     o.X_B = fcl::Transform3d::Identity();
     // Voxel centres are within a cell of the points: grow the box by one cell.
     const Eigen::AlignedBox3d& b = chunk.box_bin;
