@@ -345,8 +345,7 @@ absl::Status CycleBench::RunBin(int bin, long cycles) {
         CycleRecord rec;
         rec.cycle_id = held_cycle;
         rec.bin = bin;
-        rec.reason =
-            absl::StrCat("held ", kMaxHoldsPerCycle + 1, " times: ", why.message());
+        rec.reason = absl::StrCat("held ", kMaxHoldsPerCycle + 1, " times: ", why.message());
         rec.in_hand = in_hand_[held_cycle];
         records_.push_back(rec);
         result = absl::AbortedError(absl::StrCat("cycle ", held_cycle, " ", rec.reason));
