@@ -301,6 +301,10 @@ class RobotSim {
 
   bool reanchor_ = false;  ///< the loop re-anchors its pacing (after Reset)
   std::atomic<bool> running_{false};
+  /// FaultActiveLocked(kDroppedHeartbeats), kept by every change of faults_ and every step, so
+  /// that Heartbeat() needs no lock: a heartbeat waiting on mu_ behind the fast-mode stepping
+  /// thread arrived late on a loaded machine and tripped the 500 ms watchdog.
+  std::atomic<bool> heartbeats_dropped_{false};
   std::thread thread_;
 };
 

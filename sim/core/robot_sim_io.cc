@@ -305,11 +305,10 @@ bool RobotSim::FaultActiveLocked(FaultType type) const {
 }
 
 void RobotSim::Heartbeat(const std::string& client) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (FaultActiveLocked(FaultType::kDroppedHeartbeats)) return;  // lost on the way
-  }
-  watchdog_.Beat(client, options_.wall_clock());
+  // Stamped on arrival, without mu_ (the stepping thread holds it for whole step batches).
+  const auto now = options_.wall_clock();
+  if (heartbeats_dropped_.load()) return;  // lost on the way (fault)
+  watchdog_.Beat(client, now);
 }
 
 void RobotSim::DisarmWatchdog() { watchdog_.Disarm(options_.wall_clock()); }
@@ -394,6 +393,7 @@ absl::StatusOr<std::string> RobotSim::InjectFault(const FaultCommand& fault) {
       options_.wall_clock() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                   std::chrono::duration<double>(fault.delay_s));
   faults_.push_back(f);
+  heartbeats_dropped_ = FaultActiveLocked(FaultType::kDroppedHeartbeats);
   return f.id;
 }
 

@@ -94,6 +94,7 @@ absl::Status RobotSim::ResetLocked(const ResetCommand& c) {
   safety_ = SafetyController();
   safety_inputs_ = SafetyInputs();
   faults_.clear();
+  heartbeats_dropped_ = false;
   watchdog_.Disarm(options_.wall_clock());
   retreating_ = false;
   retreat_reason_.clear();
@@ -154,6 +155,7 @@ void RobotSim::UpdateFaultsLocked() {
     ++it;
   }
   safety_inputs_ = inputs;
+  heartbeats_dropped_ = FaultActiveLocked(FaultType::kDroppedHeartbeats);
 }
 
 void RobotSim::UpdateSafetyLocked() {

@@ -185,6 +185,40 @@ TEST(RobotSimTest, HeartbeatSilenceOf500msStartsTheRetreatToTheSafePose) {
   for (int i : ArmIndices(sim->robot())) EXPECT_NEAR(sim->Snapshot().q[i], safe[i], 0.02);
 }
 
+// The DROPPED_HEARTBEATS fault loses every heartbeat while it is active (the heartbeat does
+// not take the simulator's lock, so the fault's state is kept aside): the watchdog trips as if
+// the network were down; cleared, the heartbeats count again.
+TEST(RobotSimTest, DroppedHeartbeatsTripTheWatchdogUntilTheFaultIsCleared) {
+  RobotSimOptions o = TestOptions();
+  auto fake_now = std::make_shared<std::chrono::steady_clock::time_point>(
+      std::chrono::steady_clock::time_point{} + std::chrono::hours(1));
+  o.wall_clock = [fake_now] { return *fake_now; };
+  auto sim = MakeSim(o);
+  ASSERT_TRUE(sim);
+  sim->AdvanceForTest(0.1);
+  sim->Heartbeat("supervisor");
+  FaultCommand drop;
+  drop.type = FaultType::kDroppedHeartbeats;
+  auto id = sim->InjectFault(drop);
+  ASSERT_TRUE(id.ok()) << id.status();
+  for (int i = 0; i < 60; ++i) {  // 600 ms of heartbeats every 10 ms, all lost
+    *fake_now += std::chrono::milliseconds(10);
+    sim->Heartbeat("supervisor");
+    sim->AdvanceForTest(0.01);
+  }
+  EXPECT_TRUE(sim->Safety().retreating) << "no heartbeat got through";
+  sim->AdvanceForTest(20.0);  // the retreat ends at the safe pose
+  ASSERT_TRUE(sim->ClearFaults(*id).ok());
+  sim->Heartbeat("supervisor");
+  for (int i = 0; i < 60; ++i) {
+    *fake_now += std::chrono::milliseconds(10);
+    sim->Heartbeat("supervisor");
+    sim->AdvanceForTest(0.01);
+  }
+  EXPECT_FALSE(sim->Safety().retreating);
+  EXPECT_FALSE(sim->Safety().watchdog_tripped) << "heartbeats count again";
+}
+
 // Fast mode behind its target steps batch after batch; callers (the gRPC handlers: the
 // heartbeat, joint state, payload) still get in between the batches, so a watchdog fed every
 // 100 ms never trips and the trajectory runs on. Before the pause between batches the stepping
