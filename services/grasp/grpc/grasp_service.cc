@@ -118,6 +118,15 @@ grpc::Status GraspService::PlanGrasps(grpc::ServerContext* context,
     spdlog::debug("PlanGrasps: {} ({} of {} candidates returned, {} IK calls, {:.1f} ms)",
                   result->message, result->grasps.size(), result->candidates_generated,
                   reachability ? reachability->calls() : 0, 1e3 * seconds);
+    for (size_t i = 0; i < result->grasps.size() && spdlog::should_log(spdlog::level::debug); ++i) {
+      const Candidate& g = result->grasps[i];
+      const Eigen::Vector3d p = g.X_B_T_grasp.translation();
+      spdlog::debug(
+          "  g{}: {} on {} at ({:.4f}, {:.4f}, {:.4f}) in base, width {:.1f} mm, open "
+          "{:.1f} mm, score {:.3f}",
+          i, g.name, g.instance_id, p.x(), p.y(), p.z(), 1e3 * g.grasp_width, 1e3 * g.open_width,
+          g.score);
+    }
     PlanGraspsOutToProto(*result, loaded->planner->config().close_speed, response);
     return absl::OkStatus();
   }());
