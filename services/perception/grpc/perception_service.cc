@@ -204,6 +204,16 @@ grpc::Status PerceptionService::DetectParts(grpc::ServerContext* context,
     spdlog::debug("DetectParts frame {}: {} ({} instances, {:.1f} ms)", request->frame().frame_id(),
                   OutcomeLabel(result->outcome), result->instances.size(),
                   1e3 * result->timings.total);
+    for (size_t i = 0; i < result->instances.size() && spdlog::should_log(spdlog::level::debug);
+         ++i) {
+      const Instance& in = result->instances[i];
+      if (in.rank == 0) continue;  // the pickable ones, in rank order
+      const Eigen::Vector3d p = in.X_BP.translation();
+      spdlog::debug(
+          "  rank {} {} (label {}) at ({:.4f}, {:.4f}, {:.4f}) in base, score {:.2f}, "
+          "pickability {:.2f}",
+          in.rank, in.part_type, in.label, p.x(), p.y(), p.z(), in.score, in.pickability);
+    }
     DetectResultToProto(*result, *request, response);
     return absl::OkStatus();
   }());
