@@ -66,6 +66,17 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
     }
     c.terms.slip_margin = slip.margin;
   }
+  // The target itself, as the jaws open for the approach (the other checks leave the target
+  // out, and the offline grasps were checked fully open): fingers opened only to the grasp
+  // width plus the margin can come down on the part's body below the contacts.
+  if (part != model.parts.end() && part->second.mesh != nullptr &&
+      !GripperClearOfPart(*part->second.mesh, in.gripper, target.X_B_P.inverse() * c.X_B_T_grasp,
+                          c.open_width)) {
+    work.Reject(std::move(c), Rejection::kCollisionTarget,
+                absl::StrFormat("the fingers opened to %.1f mm come down on the part itself",
+                                1e3 * c.open_width));
+    return false;
+  }
   const CollisionResult at_grasp =
       world.CheckGripper(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   if (at_grasp.rejection != Rejection::kNone) {

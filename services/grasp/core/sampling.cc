@@ -127,9 +127,9 @@ bool Duplicate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 
 }  // namespace
 
-bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& g,
-                        const Eigen::Isometry3d& X_P_T) {
-  const PlacedGripper placed = PlaceGripper(g, X_P_T, g.width_max);
+bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& g, const Eigen::Isometry3d& X_P_T,
+                        double width) {
+  const PlacedGripper placed = PlaceGripper(g, X_P_T, width > 0 ? width : g.width_max);
   return !Touches(part, placed.palm) && !Touches(part, placed.left) && !Touches(part, placed.right);
 }
 

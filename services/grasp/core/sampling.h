@@ -61,10 +61,10 @@ std::string ModelGraspsKey(const model::TriangleMesh& mesh, const Gripper& gripp
 std::string SerializeModelGrasps(const std::vector<ModelGrasp>& grasps);
 absl::StatusOr<std::vector<ModelGrasp>> ParseModelGrasps(const std::string& text);
 
-/// True when the palm and the fully open fingers at X_P_T are clear of the part (touching is
-/// not colliding: the shapes are shrunk by 0.2 mm).
+/// True when the palm and the fingers opened to `width` (<= 0: fully open) at X_P_T are clear
+/// of the part (touching is not colliding: the shapes are shrunk by 0.2 mm).
 bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& gripper,
-                        const Eigen::Isometry3d& X_P_T);
+                        const Eigen::Isometry3d& X_P_T, double width = 0.0);
 
 /// A model grasp turned about its closing axis: same contact points, another approach.
 struct RolledGrasp {

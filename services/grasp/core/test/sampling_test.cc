@@ -29,6 +29,42 @@ ModelSamplingOptions BoxOptions() {
   return o;
 }
 
+// The clearance test at the opening the jaws are given: over a bar standing on a wider base
+// (50 mm bar on an 80 mm base), fingers reaching 8 mm below the bar's foot clear the base fully
+// open (90 mm) but come down on it opened only to the grasp width plus the margin (62 mm), as
+// the approach opens them.
+TEST(ModelSamplingTest, TheFingersAreCheckedAtTheOpeningTheyAreGiven) {
+  const Gripper g = testing::RobotGripper();
+  // How far the fingertips reach along T z (the approach) from the tcp.
+  double tip = -1e9;
+  for (const model::PlacedShape& s : PlaceGripper(g, Eigen::Isometry3d::Identity(), 0.06).left) {
+    tip = std::max(tip, s.X_parent_shape.translation().z() + 0.5 * s.shape.size.z());
+  }
+  ASSERT_GT(tip, 0.0);
+  const double bar_top = 0.02 + tip + 0.004;  // the palm stays above the bar
+  model::TriangleMesh step = testing::BoxMesh(Eigen::Vector3d(0.16, 0.08, 0.02));
+  for (Eigen::Vector3f& v : step.vertices) v.z() += 0.01f;  // base z in [0, 0.02]
+  const model::TriangleMesh bar = testing::BoxMesh(Eigen::Vector3d(0.16, 0.05, bar_top - 0.02));
+  const int offset = static_cast<int>(step.vertices.size());
+  for (Eigen::Vector3f v : bar.vertices) {
+    v.z() += static_cast<float>(0.5 * (bar_top + 0.02));
+    step.vertices.push_back(v);
+  }
+  for (const Eigen::Vector3i& t : bar.triangles) {
+    step.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  }
+  step.normals.clear();
+  const MeshRaycaster part(step);
+  // Straight down, closing across the bar's 50 mm, fingertips at z = 12 mm.
+  const Eigen::Isometry3d X_P_T = testing::TcpPose(
+      Eigen::Vector3d(0, 0, 0.012 + tip), -Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY());
+  EXPECT_TRUE(GripperClearOfPart(part, g, X_P_T)) << "fully open the fingers pass the base";
+  EXPECT_FALSE(GripperClearOfPart(part, g, X_P_T, 0.062)) << "opened to 62 mm they land on it";
+  // 10 mm higher the fingertips end above the base: clear at 62 mm too.
+  const Eigen::Isometry3d higher = Eigen::Translation3d(0, 0, 0.01) * X_P_T;
+  EXPECT_TRUE(GripperClearOfPart(part, g, higher, 0.062));
+}
+
 TEST(ModelSamplingTest, BoxGraspsAreAntipodalWithinTheStrokeAndDistinct) {
   const MeshRaycaster box(testing::BoxMesh(kBox));
   const Gripper g = testing::RobotGripper();
