@@ -47,6 +47,7 @@ namespace cell::sim {
 
 class PhysicsWorld;
 struct PartBody;
+struct Contact;
 
 /// The payload of a part of the library held at X_tcp_part (the part frame in the tcp frame):
 /// its mass, its centre of mass and inertia carried into the tcp frame.
@@ -194,7 +195,10 @@ class RobotSim {
   void UpdateGripperLocked(double& finger_force);
   void UpdateWalkLocked();
   void UpdateFaultsLocked();
-  void RecordProgressLocked(const Eigen::VectorXd& q_des);
+  /// `contacts` (and `held`, HeldPartsLocked of them): this step's, on the steps of the 10 ms
+  /// bookkeeping; null otherwise.
+  void RecordProgressLocked(const Eigen::VectorXd& q_des, const std::vector<Contact>* contacts,
+                            const std::set<int>& held);
   void FinishTrajectoryLocked(ExecutionOutcome outcome, const std::string& message);
   void StartRetreatLocked(const std::string& why);
   bool QuiescentLocked() const;
@@ -211,17 +215,19 @@ class RobotSim {
   /// `held`: the parts between both jaws (HeldPartsLocked()).
   PartLocationKind ClassifyLocked(const PartBody& part, const std::set<int>& held, bool* seated,
                                   double* seat_pos_error, double* seat_rot_error) const;
-  /// Ids of the parts both jaws touch in the last step's contacts.
+  /// Ids of the parts both jaws touch in the last step's contacts (or in `contacts`).
   std::set<int> HeldPartsLocked() const;
-  /// Adds what the robot presses on in the last step to `strongest` (the largest force per
-  /// pair): links against solids, parts other than a held one and other links, and a held part
+  std::set<int> HeldPartsLocked(const std::vector<Contact>& contacts) const;
+  /// Adds what the robot presses on in `contacts` to `strongest` (the largest force per pair):
+  /// links against solids, parts other than the `held` ones and other links, and a held part
   /// against anything but the robot; over 5 N. Keys: "finger_left_link ~ part-12",
   /// "held part-03 ~ part-12".
   struct StrongestContact {
     double force = 0.0;                             ///< N
     Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< where, at that force
   };
-  void AddRobotContactsLocked(std::map<std::string, StrongestContact>* strongest) const;
+  void AddRobotContactsLocked(const std::vector<Contact>& contacts, const std::set<int>& held,
+                              std::map<std::string, StrongestContact>* strongest) const;
   /// The running trajectory's contacts, strongest first ("; on the way the robot pressed on
   /// finger_left_link ~ part-12 (41 N at most, at (0.61, -0.12, 0.85) m in world)"), "" when
   /// none. Appended to tracking failures

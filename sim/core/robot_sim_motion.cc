@@ -37,7 +37,9 @@ void RobotSim::UpdateMotionLocked(Eigen::VectorXd& q_des, Eigen::VectorXd& qd_de
   }
 }
 
-void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
+void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des,
+                                    const std::vector<Contact>* contacts,
+                                    const std::set<int>& held) {
   if (trajectory_ == nullptr) return;
   ActiveTrajectory& a = *trajectory_;
   const double now = world_->time();
@@ -60,7 +62,11 @@ void RobotSim::RecordProgressLocked(const Eigen::VectorXd& q_des) {
     max_err = std::max(max_err, std::abs(p.joint_error[k]));
   }
   p.max_joint_error = std::max(p.max_joint_error, max_err);
-  if (std::fmod(now, 0.01) < world_->time_step()) AddRobotContactsLocked(&a.contacts);
+  if (contacts != nullptr) {
+    // Only a part the gripper holds is expected contact (open jaws touching one on both sides
+    // are not holding it).
+    AddRobotContactsLocked(*contacts, gripper_->holding ? held : std::set<int>{}, &a.contacts);
+  }
   const auto tcp_des = robot_->ForwardKinematics(q_des, "tcp");
   const auto tcp = robot_->ForwardKinematics(q, "tcp");
   if (tcp_des.ok() && tcp.ok()) {
@@ -289,10 +295,9 @@ std::string RobotSim::WorstJointLocked() const {
   return out + ")";
 }
 
-void RobotSim::AddRobotContactsLocked(std::map<std::string, StrongestContact>* strongest) const {
-  // Only a part the gripper holds is expected contact (open jaws touching one on both sides are
-  // not holding it).
-  const std::set<int> held = gripper_->holding ? HeldPartsLocked() : std::set<int>{};
+void RobotSim::AddRobotContactsLocked(const std::vector<Contact>& contacts,
+                                      const std::set<int>& held,
+                                      std::map<std::string, StrongestContact>* strongest) const {
   std::map<int, std::string> part_names;
   for (const PartRecord& r : part_records_) part_names[r.body] = r.id;
   auto name = [&](const std::string& body) -> std::string {
@@ -309,7 +314,7 @@ void RobotSim::AddRobotContactsLocked(std::map<std::string, StrongestContact>* s
     StrongestContact& k = pairs[key];
     if (c.normal_force > k.force) k = {c.normal_force, c.p_W};
   };
-  for (const Contact& c : world_->Contacts()) {
+  for (const Contact& c : contacts) {
     const bool a_link = c.body_a.rfind("link:", 0) == 0;
     const bool b_link = c.body_b.rfind("link:", 0) == 0;
     auto is_held = [&](const std::string& body) {

@@ -132,7 +132,9 @@ CameraModel RobotSim::TrueCameraLocked() const {
   return c;
 }
 
-std::set<int> RobotSim::HeldPartsLocked() const {
+std::set<int> RobotSim::HeldPartsLocked() const { return HeldPartsLocked(world_->Contacts()); }
+
+std::set<int> RobotSim::HeldPartsLocked(const std::vector<Contact>& contacts) const {
   std::set<int> held;
   const model::Joint* left = robot_->FindJoint("finger_left");
   const model::Joint* right = robot_->FindJoint("finger_right");
@@ -140,7 +142,7 @@ std::set<int> RobotSim::HeldPartsLocked() const {
   const std::string left_link = "link:" + left->child_link;
   const std::string right_link = "link:" + right->child_link;
   std::map<int, int> mask;  // part id -> 1 left jaw, 2 right jaw
-  for (const Contact& c : world_->Contacts()) {
+  for (const Contact& c : contacts) {
     for (const auto& [jaw, other] :
          {std::pair{&c.body_a, &c.body_b}, std::pair{&c.body_b, &c.body_a}}) {
       if (other->rfind("part:", 0) != 0) continue;

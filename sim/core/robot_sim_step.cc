@@ -241,13 +241,20 @@ void RobotSim::StepLocked() {
   world_->SetDoorOpening(machine_.door_opening());
   world_->SetConveyorSpeed(machine_.conveyor_speed());
   if (const std::optional<Eigen::Vector3d> shake = shaker_.Step(t)) world_->SetBinOffset(*shake);
-  RecordProgressLocked(q_des);
+  // Bookkeeping every 10 ms (deliveries off the conveyor's end, machined parts, collisions,
+  // the trajectory's contacts): the contacts and the held parts are found once for all of it.
+  const bool bookkeeping = std::fmod(t, 0.01) < dt;
+  std::vector<Contact> contacts;
+  std::set<int> held;
+  if (bookkeeping) {
+    contacts = world_->Contacts();
+    held = HeldPartsLocked(contacts);
+  }
+  RecordProgressLocked(q_des, bookkeeping ? &contacts : nullptr, held);
 
-  // Bookkeeping every 10 ms: deliveries off the conveyor's end, machined parts, collisions.
-  if (std::fmod(t, 0.01) < dt) {
+  if (bookkeeping) {
     std::map<int, PartBody> bodies;
     for (const PartBody& b : world_->Parts()) bodies[b.id] = b;
-    const std::set<int> held = HeldPartsLocked();
     for (PartRecord& r : part_records_) {
       auto it = bodies.find(r.body);
       if (r.body < 0 || it == bodies.end()) continue;
@@ -262,7 +269,7 @@ void RobotSim::StepLocked() {
         r.machined = true;
       }
     }
-    for (const Contact& c : world_->Contacts()) {
+    for (const Contact& c : contacts) {
       const bool a_link = c.body_a.rfind("link:", 0) == 0;
       const bool b_link = c.body_b.rfind("link:", 0) == 0;
       const bool a_solid = c.body_a.rfind("solid:", 0) == 0;
