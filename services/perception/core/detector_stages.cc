@@ -194,7 +194,11 @@ std::vector<Instance> Rank(const std::vector<Candidate>& candidates, const Detec
       height.push_back(-(c.centroid_B - request.X_BC.translation()).norm());
     }
     const double facing = GraspSideFacing(*c.model, in.X_BP, view_B);
-    const double out_of_view = OutOfView(*c.model, in.X_BP, request, config.view_margin_px);
+    // max_out_of_view 1 (the default) never rejects: the projection of every model point is
+    // skipped then.
+    const double out_of_view = config.max_out_of_view < 1.0
+                                   ? OutOfView(*c.model, in.X_BP, request, config.view_margin_px)
+                                   : 0.0;
     const double covered = v.facing > 0 ? static_cast<double>(v.occluded) / v.facing : 1.0;
     if (v.score < min_score) {
       in.rejection = Rejection::kLowScore;
