@@ -25,10 +25,6 @@ Eigen::Isometry3d Flipped(const Eigen::Isometry3d& X_P_T) {
   return X_P_T * Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
 }
 
-double FrictionFor(const PreparedPart& part, const Gripper& gripper) {
-  return gripper.friction_coefficient > 0 ? gripper.friction_coefficient : part.friction;
-}
-
 std::vector<ModelGrasp> Analyse(const GraspPlannerConfig& config, const PreparedPart& part,
                                 const Gripper& gripper) {
   ContactOptions contact;

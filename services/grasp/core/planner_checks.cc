@@ -47,18 +47,9 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
   }
   const auto part = model.parts.find(target.part_type);
   if (part != model.parts.end()) {
-    const model::PartType& type = *part->second.type;
-    SlipInput s;
-    s.mass = type.mass;
-    s.p_B_com = target.X_B_P * type.p_P_com;
-    s.p_B_contact_mid = 0.5 * (c.contact.left.p + c.contact.right.p);
-    s.closing_axis_B = c.X_B_T_grasp.linear().col(1);
-    // The friction limits are divided by the safety factor (oily cast surfaces, draft angles,
-    // worn pads hold less than the nominal patch).
-    s.grip_force = c.grip_force / std::max(1.0, cfg.slip_safety_factor);
-    s.friction = in.gripper.friction_coefficient > 0 ? in.gripper.friction_coefficient
-                                                     : part->second.friction;
-    s.patch_radius = c.contact.patch_radius;
+    const SlipInput s = HoldSlipInput(
+        cfg, part->second, in.gripper, target.X_B_P, 0.5 * (c.contact.left.p + c.contact.right.p),
+        c.X_B_T_grasp.linear().col(1), c.grip_force, c.contact.patch_radius);
     const SlipResult slip = CheckSlipCarried(s, c.X_B_T_grasp.linear(), in.R_B_T_carry);
     if (slip.rejection != Rejection::kNone) {
       work.Reject(std::move(c), slip.rejection, slip.detail);

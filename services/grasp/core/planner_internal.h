@@ -33,6 +33,19 @@ struct Model {
 /// Loads part meshes and analyses/samples the model grasps for every configured gripper.
 absl::Status PrepareParts(Model& model);
 
+/// The pads' friction coefficient: the gripper's when it states one, else the part material's.
+double FrictionFor(const PreparedPart& part, const Gripper& gripper);
+
+/// The slip check's input (slip.h) for `part` at X_B_P held by jaws whose contacts' midpoint is
+/// p_B_contact_mid, closing along closing_axis_B with grip_force per jaw, divided by the
+/// configured slip_safety_factor (oily cast surfaces, draft angles and worn pads hold less than
+/// the nominal patch).
+SlipInput HoldSlipInput(const GraspPlannerConfig& config, const PreparedPart& part,
+                        const Gripper& gripper, const Eigen::Isometry3d& X_B_P,
+                        const Eigen::Vector3d& p_B_contact_mid,
+                        const Eigen::Vector3d& closing_axis_B, double grip_force,
+                        double patch_radius);
+
 /// The pick's slip check (slip.h) for the part held as request.X_T_P at the place pose of
 /// `out` (turned there from request.X_B_T_hold when given); nullopt when the jaws would not
 /// touch the part model as the grasp holds it (nothing to check).

@@ -1,3 +1,4 @@
+// The planner's slip inputs (shared by the pick's check, planner_checks.cc) and
 // GraspPlanner::PlanPlacement's slip check: a grasp that holds the part in the bin and on the
 // carry may not hold it turned to the place pose. At the fixture the hand points the part's
 // seat side down and the weight's lever about the closing axis changes with it, so the part
@@ -12,25 +13,39 @@
 
 namespace cell::grasp::internal {
 
+double FrictionFor(const PreparedPart& part, const Gripper& gripper) {
+  return gripper.friction_coefficient > 0 ? gripper.friction_coefficient : part.friction;
+}
+
+SlipInput HoldSlipInput(const GraspPlannerConfig& config, const PreparedPart& part,
+                        const Gripper& gripper, const Eigen::Isometry3d& X_B_P,
+                        const Eigen::Vector3d& p_B_contact_mid,
+                        const Eigen::Vector3d& closing_axis_B, double grip_force,
+                        double patch_radius) {
+  SlipInput s;
+  s.mass = part.type->mass;
+  s.p_B_com = X_B_P * part.type->p_P_com;
+  s.p_B_contact_mid = p_B_contact_mid;
+  s.closing_axis_B = closing_axis_B;
+  s.grip_force = grip_force / std::max(1.0, config.slip_safety_factor);
+  s.friction = FrictionFor(part, gripper);
+  s.patch_radius = patch_radius;
+  return s;
+}
+
 std::optional<SlipResult> SlipAtPlace(const Model& m, const PreparedPart& part,
                                       const Gripper& gripper, const PlacementRequestIn& request,
                                       const PlacementOut& out) {
   if (part.mesh == nullptr || part.type == nullptr) return std::nullopt;
   ContactOptions options = m.config.model_sampling.contact;
-  options.friction_coefficient =
-      gripper.friction_coefficient > 0 ? gripper.friction_coefficient : part.friction;
-  const Eigen::Isometry3d X_P_T = request.X_T_P.inverse();
-  const ContactResult contact = AnalyzeContacts(*part.mesh, gripper, X_P_T, options);
+  options.friction_coefficient = FrictionFor(part, gripper);
+  const ContactResult contact =
+      AnalyzeContacts(*part.mesh, gripper, request.X_T_P.inverse(), options);
   if (!contact.found) return std::nullopt;  // the geometry says nothing the check could use
-  SlipInput s;
-  s.mass = part.type->mass;
-  s.p_B_com = out.X_B_P * part.type->p_P_com;
-  s.p_B_contact_mid = out.X_B_P * (0.5 * (contact.left.p + contact.right.p));
-  s.closing_axis_B = out.X_B_T_place.linear().col(1);
-  s.grip_force =
-      std::min(gripper.force_max, m.config.grip_force) / std::max(1.0, m.config.slip_safety_factor);
-  s.friction = options.friction_coefficient;
-  s.patch_radius = contact.patch_radius;
+  const SlipInput s = HoldSlipInput(
+      m.config, part, gripper, out.X_B_P, out.X_B_P * (0.5 * (contact.left.p + contact.right.p)),
+      out.X_B_T_place.linear().col(1), std::min(gripper.force_max, m.config.grip_force),
+      contact.patch_radius);
   // Turned from the hand's orientation now (when the caller knows it) to the place pose's.
   std::optional<Eigen::Matrix3d> R_B_T_hold;
   if (request.X_B_T_hold.has_value()) R_B_T_hold = request.X_B_T_hold->linear();
