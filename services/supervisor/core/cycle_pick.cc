@@ -27,8 +27,7 @@ std::optional<RunResult> CycleRunner::EnsureAt(CycleHost& host, Station station)
 }
 
 std::optional<RunResult> CycleRunner::StepFailed(Step step, const std::string& reason) {
-  if (step != retry_step_) {  // another step's retries are over
-    EndStepRecovery(false);
+  if (step != retry_step_) {  // another step's retries are over (its recovery ends below)
     retries_ = 0;
     retry_step_ = step;
   }
