@@ -346,6 +346,9 @@ int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) 
       !(o.target_margin >= 0)) {
     return Bad("--hold-s, --wall-clearance and --target-margin must be >= 0, --pick-timeout-s > 0");
   }
+  if (!(o.max_out_of_view >= 0 && o.max_out_of_view <= 1)) {
+    return Bad(absl::StrFormat("--max-out-of-view must lie in [0, 1], got %g", o.max_out_of_view));
+  }
   if (o.base != "odometry" && o.base != "bin" && o.base != "localized") {
     return Bad("--base '" + o.base + "' unknown (odometry, bin or localized)");
   }
