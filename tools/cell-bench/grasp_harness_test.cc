@@ -319,5 +319,27 @@ TEST(ClaimTargetPointsTest, TakesOnlyPointsNearTheModelAtItsPose) {
   EXPECT_EQ(cloud.labels, (std::vector<uint32_t>{3, 6, 3, 3}));
 }
 
+// The boss is round, so the annotated boss grasp turned about its approach holds at every turn.
+// Bullet's multipoint contacts between the boss cylinder and the fingers once put points 11 mm
+// off the boss, and every turn but 0° and 90° stopped on the way down (physics/world.cc).
+TEST_F(GraspHarnessTest, TheBossGraspTurnedAboutItsApproachHoldsAtEveryTurn) {
+  for (int deg : {30, 60, 120, 150}) {
+    int index = -1;
+    std::optional<Picked> p = FindScene(&index);  // the scene afresh, the part in the bin
+    ASSERT_TRUE(p.has_value()) << "no scene with an accessible part";
+    const Eigen::Isometry3d turn(Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    grasp::Candidate c = p->grasp;
+    c.X_B_T_grasp = c.X_B_T_grasp * turn;
+    c.X_B_T_pregrasp = c.X_B_T_pregrasp * turn;
+    c.X_B_T_lift = c.X_B_T_lift * turn;
+    c.X_T_P = turn.inverse() * c.X_T_P;
+    auto result = ExecuteGrasp(Shared().source->sim(), *Shared().planner, c,
+                               p->scene.parts[p->part].X_BP.translation(), p->exec, Options());
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_EQ(result->failure, Failure::kNone) << "turned " << deg << "°: " << result->reason;
+    EXPECT_EQ(result->held_after_hold, p->grasp.instance_id) << "turned " << deg << "°";
+  }
+}
+
 }  // namespace
 }  // namespace cell::bench::grasp_bench

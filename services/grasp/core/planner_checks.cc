@@ -68,6 +68,15 @@ bool Geometric(const Model& model, const PlanGraspsIn& in, const PartIn& target,
                                 1e3 * c.open_width));
     return false;
   }
+  // The palm, which the held part may not touch on the lift (only the fingers may).
+  constexpr double kPalmMargin = 5e-4;  // m
+  if (part != model.parts.end() && part->second.mesh != nullptr &&
+      !PalmClearOfPart(*part->second.mesh, in.gripper, target.X_B_P.inverse() * c.X_B_T_grasp,
+                       kPalmMargin)) {
+    work.Reject(std::move(c), Rejection::kCollisionTarget,
+                absl::StrFormat("the palm comes within %.1f mm of the part", 1e3 * kPalmMargin));
+    return false;
+  }
   const CollisionResult at_grasp =
       world.CheckGripper(in.gripper, c.X_B_T_grasp, c.open_width, c.instance_id, c.cloud_label);
   if (at_grasp.rejection != Rejection::kNone) {

@@ -133,6 +133,15 @@ bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& g, const Eigen
   return !Touches(part, placed.palm) && !Touches(part, placed.left) && !Touches(part, placed.right);
 }
 
+bool PalmClearOfPart(const MeshRaycaster& part, const Gripper& g, const Eigen::Isometry3d& X_P_T,
+                     double margin) {
+  for (const model::PlacedShape& s : g.palm) {
+    const Eigen::Vector3d size = BoundingSize(s.shape) + Eigen::Vector3d::Constant(2.0 * margin);
+    if (part.Intersects(X_P_T * s.X_parent_shape, size)) return false;
+  }
+  return true;
+}
+
 std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripper& g,
                                           const ModelSamplingOptions& o) {
   const SurfaceSampler sampler(part.mesh());

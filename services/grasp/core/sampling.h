@@ -66,6 +66,12 @@ absl::StatusOr<std::vector<ModelGrasp>> ParseModelGrasps(const std::string& text
 bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& gripper,
                         const Eigen::Isometry3d& X_P_T, double width = 0.0);
 
+/// True when the palm at X_P_T, grown by `margin` on every side, is clear of the part. The
+/// motion planner holds the part with only the fingers allowed to touch it, so a grasp whose
+/// palm merely touches the part (which GripperClearOfPart lets pass) cannot be lifted.
+bool PalmClearOfPart(const MeshRaycaster& part, const Gripper& gripper,
+                     const Eigen::Isometry3d& X_P_T, double margin);
+
 /// A model grasp turned about its closing axis: same contact points, another approach.
 struct RolledGrasp {
   double angle = 0.0;  ///< rad, about T's y axis through the contact midpoint

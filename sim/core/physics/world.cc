@@ -81,18 +81,18 @@ double WitnessOutside(const btCollisionObject* o, int index, const btVector3& p_
 }
 
 // Bullet's multipoint manifolds (the perturbation that gives a part lying on a face several
-// contact points) also run for the robot's curved link shapes, and there they can add points
+// contact points) also run for curved shapes touching the robot, and there they can add points
 // that lie off the shapes: a cylinder 5 mm from a box got a "touching" point 1 cm outside the
-// box, and the solver pushed the arm away with hundreds of newtons. Robot self-contacts
-// whose witness points are not on their shapes are dropped before the solver sees them.
-// Precondition: both bodies are links of one multibody (NearCallback checks).
-void DropPhantomSelfContacts(btPersistentManifold* m) {
-  const auto* a = btMultiBodyLinkCollider::upcast(m->getBody0());
-  const auto* b = btMultiBodyLinkCollider::upcast(m->getBody1());
+// box, and the solver pushed the arm away with hundreds of newtons. The bracket's boss (a
+// cylinder) did the same to the fingers coming down beside it: a boss grasp turned 30° about
+// its approach stopped 30 mm high on points 11 mm off the boss, pressed with 140-490 N.
+// Contacts of the robot (with itself or anything else) whose witness points are not on their
+// shapes are dropped before the solver sees them.
+void DropPhantomContacts(btPersistentManifold* m) {
   for (int i = m->getNumContacts() - 1; i >= 0; --i) {
     const btManifoldPoint& p = m->getContactPoint(i);
-    if (WitnessOutside(a, p.m_index0, p.getPositionWorldOnA()) > kWitnessTolerance ||
-        WitnessOutside(b, p.m_index1, p.getPositionWorldOnB()) > kWitnessTolerance) {
+    if (WitnessOutside(m->getBody0(), p.m_index0, p.getPositionWorldOnA()) > kWitnessTolerance ||
+        WitnessOutside(m->getBody1(), p.m_index1, p.getPositionWorldOnB()) > kWitnessTolerance) {
       m->removeContactPoint(i);
     }
   }
@@ -102,15 +102,16 @@ void NearCallback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher,
                   const btDispatcherInfo& info) {
   btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
   if (pair.m_algorithm == nullptr) return;
-  // Only robot self-pairs are filtered: every other pair (parts in the pile) returns here.
+  // Only pairs with a robot link are filtered: the others (parts in the pile, parts on the
+  // workstation) return here.
   const auto* a = btMultiBodyLinkCollider::upcast(
       static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject));
   const auto* b = btMultiBodyLinkCollider::upcast(
       static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject));
-  if (a == nullptr || b == nullptr || a->m_multiBody != b->m_multiBody) return;
+  if (a == nullptr && b == nullptr) return;
   btManifoldArray manifolds;
   pair.m_algorithm->getAllContactManifolds(manifolds);
-  for (int i = 0; i < manifolds.size(); ++i) DropPhantomSelfContacts(manifolds[i]);
+  for (int i = 0; i < manifolds.size(); ++i) DropPhantomContacts(manifolds[i]);
 }
 
 }  // namespace

@@ -65,6 +65,41 @@ TEST(ModelSamplingTest, TheFingersAreCheckedAtTheOpeningTheyAreGiven) {
   EXPECT_TRUE(GripperClearOfPart(part, g, higher, 0.062));
 }
 
+// The palm may not touch the part (the motion planner lets only the fingers touch a held
+// part): a palm 0.1 mm into a box's top passes the touching-tolerant GripperClearOfPart but
+// not PalmClearOfPart with a 0.5 mm margin; 1 mm above the top it passes both.
+TEST(ModelSamplingTest, APalmTouchingThePartIsNotClearOfIt) {
+  const Gripper g = testing::RobotGripper();
+  // The palm shape reaching furthest along T z (the approach) and how far its face is from the
+  // tcp: the box is put under that shape's centre.
+  double front = -1e9;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const model::PlacedShape& s : PlaceGripper(g, Eigen::Isometry3d::Identity(), 0.09).palm) {
+    ASSERT_EQ(s.shape.type, model::ShapeType::kBox);
+    const Eigen::Matrix3d& R = s.X_parent_shape.linear();
+    const double half = 0.5 * R.row(2).cwiseAbs().dot(s.shape.size);
+    if (s.X_parent_shape.translation().z() + half > front) {
+      front = s.X_parent_shape.translation().z() + half;
+      centre = s.X_parent_shape.translation();
+    }
+  }
+  ASSERT_GT(front, -1e8);
+  const MeshRaycaster box(testing::BoxMesh(kBox));  // centred on the origin
+  auto pose = [&](double face_z) {  // the palm's face at this height over the box's centre
+    Eigen::Isometry3d X = testing::TcpPose(Eigen::Vector3d::Zero(), -Eigen::Vector3d::UnitZ(),
+                                           Eigen::Vector3d::UnitX());
+    const Eigen::Vector3d c = X * centre;
+    X.pretranslate(Eigen::Vector3d(-c.x(), -c.y(), face_z - (c.z() - (front - centre.z()))));
+    return X;
+  };
+  const Eigen::Isometry3d touching = pose(0.5 * kBox.z() - 1e-4);
+  EXPECT_TRUE(GripperClearOfPart(box, g, touching)) << "touching is not colliding there";
+  EXPECT_FALSE(PalmClearOfPart(box, g, touching, 5e-4));
+  const Eigen::Isometry3d above = pose(0.5 * kBox.z() + 1e-3);
+  EXPECT_TRUE(GripperClearOfPart(box, g, above));
+  EXPECT_TRUE(PalmClearOfPart(box, g, above, 5e-4));
+}
+
 TEST(ModelSamplingTest, BoxGraspsAreAntipodalWithinTheStrokeAndDistinct) {
   const MeshRaycaster box(testing::BoxMesh(kBox));
   const Gripper g = testing::RobotGripper();
