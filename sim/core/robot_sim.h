@@ -71,6 +71,11 @@ class RobotSim {
 
   // --- Robot API -----------------------------------------------------------------------------
   RobotSnapshot Snapshot() const;
+  /// The safety state as of the last simulation step (the watchdog's fields live) and that
+  /// step's sim time, without mu_: the answer to each heartbeat. The supervisor sends its next
+  /// beat only after this answer, so an answer waiting on mu_ behind the fast-mode stepping
+  /// thread (a bin shake is one long batch) starved the watchdog into a retreat.
+  SafetySnapshot PublishedSafety(double* sim_time) const;
 
   /// Validates and starts a trajectory. INVALID_ARGUMENT (names, NaN, limits, times, speed
   /// scaling), FAILED_PRECONDITION (safety stop, another trajectory or a walk running, first
@@ -311,6 +316,12 @@ class RobotSim {
   /// that Heartbeat() needs no lock: a heartbeat waiting on mu_ behind the fast-mode stepping
   /// thread arrived late on a loaded machine and tripped the 500 ms watchdog.
   std::atomic<bool> heartbeats_dropped_{false};
+  /// SafetyLocked() and the sim time after every step, for PublishedSafety().
+  void PublishSafetyLocked();
+  SafetySnapshot SafetyLocked() const;
+  mutable std::mutex published_mu_;
+  SafetySnapshot published_safety_;
+  double published_time_ = 0.0;
   std::thread thread_;
 };
 

@@ -22,6 +22,38 @@ bool ValidId(const std::string& id) {
 
 }  // namespace
 
+SafetySnapshot RobotSim::SafetyLocked() const {
+  SafetySnapshot s;
+  s.stopped = safety_.stopped();
+  s.cause = safety_.cause();
+  s.inputs = safety_inputs_;
+  s.stopped_at = safety_.stopped_at();
+  s.watchdog_armed = watchdog_.armed();
+  s.watchdog_tripped = watchdog_.tripped();
+  s.retreating = retreating_;
+  s.reason = safety_.stopped() ? SafetyCauseName(safety_.cause()) : retreat_reason_;
+  return s;
+}
+
+void RobotSim::PublishSafetyLocked() {
+  SafetySnapshot s = SafetyLocked();
+  std::lock_guard<std::mutex> lock(published_mu_);
+  published_safety_ = std::move(s);
+  published_time_ = world_->time();
+}
+
+SafetySnapshot RobotSim::PublishedSafety(double* sim_time) const {
+  SafetySnapshot s;
+  {
+    std::lock_guard<std::mutex> lock(published_mu_);
+    s = published_safety_;
+    if (sim_time != nullptr) *sim_time = published_time_;
+  }
+  s.watchdog_armed = watchdog_.armed();
+  s.watchdog_tripped = watchdog_.tripped();
+  return s;
+}
+
 RobotSnapshot RobotSim::Snapshot() const {
   std::lock_guard<std::mutex> lock(mu_);
   RobotSnapshot s;
@@ -38,14 +70,7 @@ RobotSnapshot RobotSim::Snapshot() const {
   s.X_W_base_odometry = X_W_base_odometry_;
   if (auto tcp = robot_->ForwardKinematics(s.q, "tcp"); tcp.ok()) s.X_base_tcp = *tcp;
   s.station = station_;
-  s.safety.stopped = safety_.stopped();
-  s.safety.cause = safety_.cause();
-  s.safety.inputs = safety_inputs_;
-  s.safety.stopped_at = safety_.stopped_at();
-  s.safety.watchdog_armed = watchdog_.armed();
-  s.safety.watchdog_tripped = watchdog_.tripped();
-  s.safety.retreating = retreating_;
-  s.safety.reason = safety_.stopped() ? SafetyCauseName(safety_.cause()) : retreat_reason_;
+  s.safety = SafetyLocked();
   s.walking = walk_ != nullptr && walk_->active;
   s.moving = trajectory_ != nullptr || s.walking;
   if (trajectory_ != nullptr) s.trajectory_id = trajectory_->id;

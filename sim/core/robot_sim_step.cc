@@ -98,6 +98,7 @@ absl::Status RobotSim::ResetLocked(const ResetCommand& c) {
   watchdog_.Disarm(options_.wall_clock());
   retreating_ = false;
   retreat_reason_.clear();
+  PublishSafetyLocked();
   const uint64_t generation = gripper_ != nullptr ? gripper_->generation + 1 : 0;
   gripper_ = std::make_unique<GripperState>();
   gripper_->generation = generation;
@@ -283,6 +284,7 @@ void RobotSim::StepLocked() {
       }
     }
   }
+  PublishSafetyLocked();
 }
 
 }  // namespace cell::sim

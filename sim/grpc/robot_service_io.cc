@@ -201,15 +201,17 @@ grpc::Status RobotService::Heartbeat(
       } else {
         sim->Heartbeat(request.client_id());
       }
-      const RobotSnapshot s = sim->Snapshot();
+      // Without the simulation's lock: the sender waits for this answer before its next beat.
+      double sim_time = 0.0;
+      const SafetySnapshot safety = sim->PublishedSafety(&sim_time);
       rpb::HeartbeatResponse response;
       response.set_sequence(request.sequence());
-      response.set_watchdog(s.safety.watchdog_tripped ? rpb::WATCHDOG_STATE_TRIPPED
-                            : s.safety.watchdog_armed ? rpb::WATCHDOG_STATE_ARMED
-                                                      : rpb::WATCHDOG_STATE_DISARMED);
+      response.set_watchdog(safety.watchdog_tripped ? rpb::WATCHDOG_STATE_TRIPPED
+                            : safety.watchdog_armed ? rpb::WATCHDOG_STATE_ARMED
+                                                    : rpb::WATCHDOG_STATE_DISARMED);
       response.set_timeout_s(timeout_s);
-      response.set_safety_status(SafetyStatusOf(s.safety));
-      StampToProto(s.sim_time, response.mutable_stamp());
+      response.set_safety_status(SafetyStatusOf(safety));
+      StampToProto(sim_time, response.mutable_stamp());
       if (!stream->Write(response)) break;
     }
     return absl::OkStatus();

@@ -15,10 +15,11 @@
 // A cycle starts from what the part accounting believes: a blank already in the gripper goes
 // straight to the load, a finished part in the gripper to the conveyor.
 //
-// Recovery of a pick: a pick that fails (nothing held, slipped, execution failed, no motion for
-// any of the first `plan_attempts` options) → look again and take the next candidate, never one
-// within `avoid_radius_m` of a grasp that failed in this cycle; NO_GRASP or nothing pickable →
-// shake the bin and look again (at most `max_shakes` per pick); `max_failed_picks` failed
+// Recovery of a pick: a pick that fails (nothing held, slipped, execution failed) → look again
+// and take the next candidate, never one within `avoid_radius_m` of a grasp that failed in this
+// cycle; no motion for any of the first `plan_attempts` options, NO_GRASP or nothing pickable →
+// shake the bin and look again (at most `max_shakes` per pick; no motion after them: look
+// again); `max_failed_picks` failed
 // picks in a row → the arm to its safe pose and the runner returns kPickFailures (the
 // supervisor holds and raises an alarm). A step whose service is unavailable returns
 // kServiceUnavailable with the step kept: Run() after the service is back repeats it.

@@ -96,8 +96,12 @@ std::optional<RunResult> CycleRunner::PickFailed(CycleHost& host, PickKind kind,
     return r;
   }
   ++recoveries_;
-  recovery_id_ = host.OnRecoveryStarted(Cause(kind), "look again, next candidate", cycle_id_);
-  phase_ = Phase::kLook;
+  // No motion for any grasp tried: the same pile would give the same grasps (the ones that
+  // failed are avoided, the next ones are worse), so the pile is changed first.
+  const bool shake = kind == PickKind::kNoMotion && shakes_ < config_.max_shakes;
+  recovery_id_ = host.OnRecoveryStarted(
+      Cause(kind), shake ? "shake the bin, look again" : "look again, next candidate", cycle_id_);
+  phase_ = shake ? Phase::kShake : Phase::kLook;
   return std::nullopt;
 }
 

@@ -16,6 +16,11 @@ void ScriptedPort::ScriptGraspCounts(std::vector<int> counts) {
   grasp_counts_.assign(counts.begin(), counts.end());
 }
 
+void ScriptedPort::ScriptPlanFailures(int n) {
+  absl::MutexLock lock(&mu_);
+  plan_failures_ = n;
+}
+
 void ScriptedPort::ScriptLoadFailures(int n) {
   absl::MutexLock lock(&mu_);
   load_failures_ = n;
@@ -178,6 +183,11 @@ absl::StatusOr<StepReport> ScriptedPort::PlanPick(int option_index, const StopFn
   planned_.push_back(option_index);
   StepReport r;
   r.compute_s = 0.2;
+  if (plan_failures_ > 0) {
+    --plan_failures_;
+    r.ok = false;
+    r.reason = "no path";
+  }
   return r;
 }
 

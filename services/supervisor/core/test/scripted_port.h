@@ -24,6 +24,8 @@ class ScriptedPort : public CellPort {
   void ScriptGraspCounts(std::vector<int> counts);
   /// The next `n` Load calls fail ("insertion blocked") with the part kept in the gripper.
   void ScriptLoadFailures(int n);
+  /// The next `n` PlanPick calls find no motion ("no path").
+  void ScriptPlanFailures(int n);
   /// A service goes down (its steps answer UNAVAILABLE) or comes back.
   void SetDown(const std::string& service, bool down);
   void SetEmergencyStop(bool pressed);
@@ -83,6 +85,7 @@ class ScriptedPort : public CellPort {
   std::deque<HoldOutcome> picks_ ABSL_GUARDED_BY(mu_);
   std::deque<int> grasp_counts_ ABSL_GUARDED_BY(mu_);
   int load_failures_ ABSL_GUARDED_BY(mu_) = 0;
+  int plan_failures_ ABSL_GUARDED_BY(mu_) = 0;
   std::set<std::string> down_ ABSL_GUARDED_BY(mu_);
   std::vector<int> planned_ ABSL_GUARDED_BY(mu_);
   std::string down_after_call_ ABSL_GUARDED_BY(mu_), down_after_service_ ABSL_GUARDED_BY(mu_);

@@ -184,6 +184,31 @@ TEST_F(SupervisorTest, NoGraspShakesTheBinAndLooksAgain) {
   EXPECT_EQ(sup_->Status().counters.cycles_succeeded, 1u);
 }
 
+// A look whose grasps all have no motion (plan_attempts of them) shakes the bin before the next
+// look: the same pile would offer the same grasps again, the failed ones avoided.
+TEST_F(SupervisorTest, NoMotionForEveryGraspShakesTheBinBeforeTheNextLook) {
+  port_.ScriptPlanFailures(3);
+  ToIdle();
+  ASSERT_TRUE(sup_->RunCycles(1, false, "test:alice").ok());
+  ASSERT_TRUE(WaitForState(State::kComplete)) << StateName(sup_->Status().state);
+  EXPECT_EQ(port_.Count("PlanPick"), 4) << "three refused, the fourth after the shake";
+  EXPECT_EQ(port_.Count("ShakeBin"), 1);
+  EXPECT_EQ(port_.Count("LookIntoBin"), 2);
+  std::vector<std::string> order;
+  for (const std::string& c : port_.Calls()) {
+    if (c == "PlanPick" || c == "ShakeBin" || c == "LookIntoBin") order.push_back(c);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"LookIntoBin", "PlanPick", "PlanPick", "PlanPick",
+                                             "ShakeBin", "LookIntoBin", "PlanPick"}));
+  bool shake_recovery = false;
+  for (const RecoveryEvent& r : EventsOf<RecoveryEvent>()) {
+    shake_recovery |= r.cause == "no_motion" && r.phase == RecoveryPhase::kStarted &&
+                      r.action == "shake the bin, look again";
+  }
+  EXPECT_TRUE(shake_recovery);
+  EXPECT_EQ(sup_->Status().counters.cycles_succeeded, 1u);
+}
+
 TEST_F(SupervisorTest, AServiceDownHoldsTheCycleAndItResumesWhenHealthReturns) {
   ToIdle();
   // Killed mid-cycle, right after the pick: the fixture's re-localization finds it down.
