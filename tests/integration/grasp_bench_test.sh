@@ -58,5 +58,6 @@ bad_option --root "$root" --parts 99 --parts
 bad_option --root "$root" --base nowhere --base
 bad_option --root "$root" --max-shakes -1 --max-shakes
 bad_option --root "$root" --max-out-of-view 1.5 --max-out-of-view
+bad_option --root "$root" --max-approach-tilt 0 --max-approach-tilt
 bad_option --root "$tmp/none" --root
 exit $fail

@@ -171,6 +171,7 @@ absl::StatusOr<std::unique_ptr<GraspBench>> GraspBench::Create(const GraspOption
   gc.parts_dir = o.root + "/sim/assets/parts";
   gc.model_cache_dir = o.grasp_cache_dir;
   gc.grippers[b->gripper_.name] = b->gripper_;
+  gc.max_approach_tilt = o.max_approach_tilt;
   CELL_ASSIGN_OR_RETURN(b->planner_, grasp::GraspPlanner::Create(gc, sim.cell()));
   const auto pose = sim.robot().named_poses().find(o.transfer_pose);
   if (pose == sim.robot().named_poses().end()) {
@@ -349,6 +350,10 @@ int RunGrasp(const GraspOptions& given, const CommonOptions& c, Report& report) 
   if (!(o.max_out_of_view >= 0 && o.max_out_of_view <= 1)) {
     return Bad(absl::StrFormat("--max-out-of-view must lie in [0, 1], got %g", o.max_out_of_view));
   }
+  if (!(o.max_approach_tilt > 0 && o.max_approach_tilt <= M_PI)) {
+    return Bad(
+        absl::StrFormat("--max-approach-tilt must lie in (0, pi], got %g", o.max_approach_tilt));
+  }
   if (o.base != "odometry" && o.base != "bin" && o.base != "localized") {
     return Bad("--base '" + o.base + "' unknown (odometry, bin or localized)");
   }
@@ -410,6 +415,10 @@ SuiteRun AddGraspSuite(CLI::App& suite) {
   suite.add_option("--hold-s", o->hold_s, "sim seconds the part is held at the transfer pose")
       ->capture_default_str();
   suite.add_option("--pick-timeout-s", o->pick_timeout_s, "PlanPick budget, s")
+      ->capture_default_str();
+  suite
+      .add_option("--max-approach-tilt", o->max_approach_tilt,
+                  "grasp planner: largest approach angle from straight down, rad")
       ->capture_default_str();
   suite
       .add_option("--wall-clearance", o->wall_clearance,

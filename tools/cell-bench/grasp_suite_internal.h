@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "services/grasp/core/grasp_types.h"
+#include "services/grasp/core/planner.h"
 #include "services/perception/core/detector.h"
 #include "tools/cell-bench/grasp_exec.h"
 #include "tools/cell-bench/report.h"
@@ -30,6 +31,9 @@ struct GraspOptions {
   int max_shakes = 3;  ///< shakes after NO_GRASP before the scene fails
   /// Perception's OUT_OF_VIEW threshold (DetectorConfig::max_out_of_view).
   double max_out_of_view = perception::DetectorConfig().max_out_of_view;
+  /// The grasp planner's largest approach tilt from straight down, rad
+  /// (GraspPlannerConfig::max_approach_tilt; config/grasp.yaml's max_approach_tilt).
+  double max_approach_tilt = grasp::GraspPlannerConfig().max_approach_tilt;
 };
 
 /// What one scene gave.
