@@ -115,6 +115,18 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
                      const std::string& name, Plan* plan, double budget_s = 0.0,
                      const Eigen::VectorXd* via_group = nullptr);
 
+/// Deepest start-state contact PlanFreeSegment escapes from, m.
+inline constexpr double kMaxEscapePenetration = 0.003;
+/// A start state that touches a named obstacle (not the robot, a held part or the scene's
+/// points) by at most kMaxEscapePenetration: a short free segment "<name>_escape" (added to
+/// `plan`) to the first collision-free state found within 0.02, 0.05, 0.1 or 0.2 rad (fixed
+/// seed), moving with only that obstacle allowed to touch; returns the full state it ends in.
+/// nullopt (nothing added) when the contact is not of that kind or no such state is found.
+std::optional<Eigen::VectorXd> EscapeStart(const MotionPlanner::Impl& impl, const Problem& problem,
+                                           const Eigen::VectorXd& q_from_full,
+                                           const Contact& contact, const std::string& name,
+                                           Plan* plan);
+
 /// The group positions of a retreat from `q_full` (at tip pose X) by `distance` m along the
 /// unit direction `dir` (base frame), by IK continuing from q_full; nullopt when none.
 std::optional<Eigen::VectorXd> RetreatVia(const MotionPlanner::Impl& impl, const Problem& problem,

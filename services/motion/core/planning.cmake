@@ -2,7 +2,7 @@
 # place, trajectory validation).
 cell_cc_library(NAME motion_core CORE
   SRCS motion_planner.cc problem_builder.cc scene_cache.cc state_checker.cc free_space_planner.cc
-       trajectory_validation.cc segments.cc cartesian.cc pick_place.cc check_trajectory.cc
+       trajectory_validation.cc segments.cc start_escape.cc cartesian.cc pick_place.cc check_trajectory.cc
   PUBLIC_DEPS cell::motion_kinematics cell::motion_collision cell::motion_timing cell::model
               cell::common_core Eigen3::Eigen absl::status absl::statusor
   DEPS cell::ompl absl::strings absl::str_format)

@@ -159,6 +159,11 @@ bool PlanFreeSegment(const MotionPlanner::Impl& impl, const Problem& problem,
   Contact contact;
   const Eigen::VectorXd start = exact.GroupOf(q_from_full);
   if (!exact.IsFree(start, &contact)) {
+    // A shallow touch of an obstacle (a stop against the bin): out of it first, then on.
+    if (const std::optional<Eigen::VectorXd> out =
+            EscapeStart(impl, problem, q_from_full, contact, name, plan)) {
+      return PlanFreeSegment(impl, problem, *out, goal_group, name, plan, budget_s, via_group);
+    }
     plan->contact = contact;
     Fail(plan, Outcome::kStartInCollision, name,
          "start state in collision: " + DescribeContact(contact));

@@ -184,6 +184,66 @@ TEST_F(PlanningTest, GoalInCollisionIsAnOutcomeNamingThePair) {
   EXPECT_TRUE(plan->segments.empty());
 }
 
+// A start state that touches an obstacle by a little (a stop against the bin) is left by a
+// short "<segment>_escape" segment first; deeper than 3 mm it stays START_IN_COLLISION.
+TEST_F(PlanningTest, AStartTouchingAnObstacleByALittleEscapesFirst) {
+  PlanToJointsRequest request;
+  request.group = "arm";
+  request.start = Named("bin_view", false);
+  request.goal = Named("home");
+  request.scene = BinStation();
+  // A slab coming down on the arm at bin_view (its top at z_top, world).
+  ObjectIn slab;
+  slab.id = "operator_cart";
+  slab.frame = "world";
+  model::PlacedShape shape;
+  shape.shape.type = model::ShapeType::kBox;
+  shape.shape.size = Eigen::Vector3d(0.4, 0.4, 0.3);
+  slab.shapes.push_back(shape);
+  auto plan_with_top_at = [&](double z_top) {
+    request.scene.objects = {slab};
+    request.scene.objects[0].X_frame_object.translation() =
+        Eigen::Vector3d(2.03, 1.2, z_top - 0.15);
+    return planner_->PlanToJoints(request);
+  };
+  // A plain plan (one "move") while the slab is clear of the arm. From above in 10 mm steps to
+  // the first height where it is not, then back up and down in 0.5 mm steps: the first height
+  // that is not plain there touches the arm by at most 0.5 mm.
+  auto plain = [&](double z) {
+    auto p = plan_with_top_at(z);
+    EXPECT_TRUE(p.ok()) << p.status();
+    return p.ok() && p->outcome == Outcome::kSuccess && p->segments.size() == 1;
+  };
+  ASSERT_TRUE(plain(2.6)) << "the slab's top at 2.6 m is above the arm";
+  double coarse = -1;
+  for (double z = 2.6; z > 1.0 && coarse < 0; z -= 0.01) {
+    if (!plain(z)) coarse = z;
+  }
+  ASSERT_GT(coarse, 0) << "the slab never reached the arm at bin_view";
+  double touch = coarse;
+  for (double z = coarse + 0.01; z >= coarse; z -= 0.0005) {
+    if (!plain(z)) {
+      touch = z;
+      break;
+    }
+  }
+  auto deep = plan_with_top_at(touch - 0.01);
+  ASSERT_TRUE(deep.ok());
+  EXPECT_EQ(deep->outcome, Outcome::kStartInCollision) << "10 mm deep: no escape";
+  EXPECT_EQ(deep->contact.obstacle, "operator_cart");
+  auto shallow = plan_with_top_at(touch - 0.001);  // 1-1.5 mm deep
+  ASSERT_TRUE(shallow.ok()) << shallow.status();
+  ASSERT_EQ(shallow->outcome, Outcome::kSuccess) << shallow->reason;
+  ASSERT_EQ(shallow->segments.size(), 2u);
+  EXPECT_EQ(shallow->segments[0].name, "move_escape");
+  EXPECT_EQ(shallow->segments[1].name, "move");
+  // The escape starts where the arm is and the move goes on from where the escape ends.
+  const Segment& e = shallow->segments[0];
+  const Segment& m = shallow->segments[1];
+  EXPECT_LT((e.trajectory.q.back() - m.trajectory.q.front()).norm(), 1e-9);
+  EXPECT_LT((e.trajectory.q.back() - e.trajectory.q.front()).norm(), 0.2 + 1e-9);
+}
+
 struct BadCase {
   std::string name;
   std::function<void(PlanToJointsRequest&)> mutate;
