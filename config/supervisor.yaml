@@ -24,7 +24,7 @@ initial_mode: produce            # produce | maintenance | manual
 # The cycle and its recovery.
 plan_attempts: 3                 # grasp options PlanPick tries per look
 max_failed_picks: 3              # consecutive, then the arm to its safe pose, HELD and an alarm
-max_shakes: 3                    # bin shakes per pick when nothing is pickable
+max_shakes: 6                    # bin shakes per pick when nothing is pickable or graspable
 avoid_radius_m: 0.01             # a failed grasp's neighbourhood is not tried again in the cycle
 step_retries: 1                  # a failed robot step is retried once before the cell holds
 speed_scaling: 1.0

@@ -32,7 +32,7 @@ else
     if (!(j.candidates_generated_p50 > 0)) bad.push("no candidate generated");
     for (const s of j.per_scene) if (!s.result) bad.push(`scene ${s.scene} has no result`);
     const shaken = j.per_scene.reduce((n, s) => n + (s.shakes || 0), 0);
-    if (j.shakes_total !== shaken || j.max_shakes !== 3) bad.push("shakes_total is not the sum over the scenes");
+    if (j.shakes_total !== shaken || j.max_shakes !== 6) bad.push("shakes_total is not the sum over the scenes");
     if (bad.length) {
       console.log(`FAIL grasp: ${bad.join("; ")}; failures ${JSON.stringify(j.failures)}`);
       process.exit(1);

@@ -28,7 +28,7 @@ struct GraspOptions {
   double target_margin = 0.0;
   bool reach_sequential = false;
   int rejected = 0;    ///< rejected candidates listed per scene
-  int max_shakes = 3;  ///< shakes after NO_GRASP before the scene fails
+  int max_shakes = 6;  ///< shakes after NO_GRASP before the scene fails (as config/supervisor.yaml)
   /// Perception's OUT_OF_VIEW threshold (DetectorConfig::max_out_of_view).
   double max_out_of_view = perception::DetectorConfig().max_out_of_view;
   /// The grasp planner's largest approach tilt from straight down, rad

@@ -45,7 +45,7 @@ struct CycleConfig {
                                       ///< finds parts: the operator brought a new one)
   int plan_attempts = 3;              ///< options tried by PlanPick per look
   int max_failed_picks = 3;           ///< consecutive, then hold and alarm
-  int max_shakes = 3;                 ///< per pick, then it counts as a failed pick
+  int max_shakes = 6;                 ///< per pick, then it counts as a failed pick
   double avoid_radius_m = 0.01;       ///< a failed grasp's neighbourhood, not tried again
   int step_retries = 1;               ///< a failed robot step (walk, door, load) is retried once
   double machine_poll_s = 0.5;        ///< robot time between machine-state polls while waiting
