@@ -86,7 +86,12 @@ absl::StatusOr<Plan> MotionPlanner::PlanPick(const PlanPickRequest& request) con
   SceneIn carry_in = descend_in;
   carry_in.attached.push_back(part);
   SceneIn lift_in = carry_in;
+  // The part rests where it is picked from when the lift starts: on the bin floor, or (an
+  // unload) on the fixture's plate and pins.
   if (impl.cell) lift_in.allowed_collisions.emplace_back(part.id, impl.cell->bin.solid);
+  for (const std::string& solid : FixtureSolids(impl)) {
+    lift_in.allowed_collisions.emplace_back(part.id, solid);
+  }
   // The held part may brush the scene cloud on the straight lift out of the pile: its
   // neighbours touch it and the cloud's voxels reach into it. The robot's links stay checked
   // against the cloud, and the transfer checks the part too.

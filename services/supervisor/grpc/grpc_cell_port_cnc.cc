@@ -245,7 +245,6 @@ absl::StatusOr<PickReport> GrpcCellPort::Unload(const StopFn& stop) {
   std::stable_sort(annotated.begin(), annotated.end(),
                    [](const Choice& a, const Choice& b) { return a.tilt < b.tilt; });
   choices.insert(choices.end(), annotated.begin(), annotated.end());
-  const std::vector<std::string> fixture_solids = m.FixtureSolids();
   std::string failures;
   for (const Choice& c : choices) {
     const Eigen::Isometry3d X_B_T = X_B_P * c.X_P_T;
@@ -272,13 +271,10 @@ absl::StatusOr<PickReport> GrpcCellPort::Unload(const StopFn& stop) {
     a->set_part_type(type);
     internal::PoseToProto(c.X_P_T.inverse(), a->mutable_pose());
     for (const std::string& l : m.o.finger_links) a->add_touch_links(l);
+    // The part rests on the plate and the pins when the lift starts: PlanPick lets the held
+    // part touch the fixture on the lift (a scene pair naming it was refused: the part is not
+    // in the request's scene, only in the goal).
     CELL_ASSIGN_OR_RETURN(*request.mutable_scene(), m.Scene());
-    // The part rests on the plate and the pins when the lift starts.
-    for (const std::string& s : fixture_solids) {
-      mpb::AllowedCollision* allowed = request.mutable_scene()->add_allowed_collisions();
-      allowed->set_a(internal::kHeldPartId);
-      allowed->set_b(s);
-    }
     *request.mutable_options() = m.Planning(m.o.plan_budget_s);
     CELL_ASSIGN_OR_RETURN(const mpb::PlanPickResponse planned,
                           Unary(kMotion, "PlanPick", *m.motion, &mpb::MotionPlanner::Stub::PlanPick,
