@@ -129,18 +129,21 @@ TEST_F(SupervisorRecoveryTest, PerceptionKilledMidCycleHoldsAndTheCycleResumesWh
     sup::RunCyclesResponse out;
     ASSERT_TRUE(stub_->RunCycles(&ctx, r, &out).ok());
   }
-  // The part picked, the robot on its way to the machine: perception crashes.
-  const bool walking = ReadUntil(
+  // The part picked and walked to the machine: perception crashes as the fixture is about to
+  // be located (the walk itself can fail first: the arm's walking posture has pressed a held
+  // part on the loading table; that is held and let go on like the failed picks).
+  const bool arrived = ReadUntil(
       *reader,
       [this](const sup::Event& e) {
         if (e.has_state_changed() && e.state_changed().state() == sup::PACKML_STATE_HELD) {
-          // Held for failed picks before a part was picked: a person lets it try again.
+          // Held before the part reached the machine: a person lets it try again.
           EXPECT_TRUE(Command(sup::PACKML_COMMAND_UNHOLD).ok());
         }
-        return e.has_step_changed() && e.step_changed().step() == sup::CYCLE_STEP_WALK_TO_CNC;
+        return e.has_step_changed() && e.step_changed().step() == sup::CYCLE_STEP_LOCATE_FIXTURE;
       },
       600);
-  ASSERT_TRUE(walking) << "no pick held a part; supervisor log in " << supervisor_->log_path();
+  ASSERT_TRUE(arrived) << "no part reached the machine; supervisor log in "
+                       << supervisor_->log_path();
   // Parts a failed pick dropped before this point are the grasp's failures (cell-bench counts
   // them); this test judges the recovery, which must lose none.
   std::set<std::string> on_floor_before;
