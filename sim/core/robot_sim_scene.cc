@@ -175,19 +175,9 @@ PartLocationKind RobotSim::ClassifyLocked(const PartBody& b, const std::set<int>
       *pe = d;
       // Up to the part's rotational symmetries about P's axes (the bracket turned 180° about
       // its z sits on the pins as well).
-      const Eigen::Vector3i n = type->symmetry_orders.cwiseMax(1);
       *re = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < n.x(); ++i) {
-        for (int j = 0; j < n.y(); ++j) {
-          for (int k = 0; k < n.z(); ++k) {
-            const Eigen::Matrix3d R_sym =
-                (Eigen::AngleAxisd(2 * M_PI * i / n.x(), Eigen::Vector3d::UnitX()) *
-                 Eigen::AngleAxisd(2 * M_PI * j / n.y(), Eigen::Vector3d::UnitY()) *
-                 Eigen::AngleAxisd(2 * M_PI * k / n.z(), Eigen::Vector3d::UnitZ()))
-                    .toRotationMatrix();
-            *re = std::min(*re, RotationAngle(X_W_seat.linear() * R_sym, b.X_W_part.linear()));
-          }
-        }
+      for (const Eigen::Matrix3d& R_sym : model::SymmetryRotations(*type)) {
+        *re = std::min(*re, RotationAngle(X_W_seat.linear() * R_sym, b.X_W_part.linear()));
       }
       *seated = d <= cell_.fixture.seat_tolerance_m && *re <= cell_.fixture.seat_tolerance_rad;
       return PartLocationKind::kFixture;

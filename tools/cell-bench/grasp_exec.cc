@@ -93,25 +93,15 @@ std::optional<ExecResult::InHand> InHandError(const sim::RobotSim& sim, const st
   for (const sim::PartTruthValue& p : sim.Truth().parts) {
     if (p.id != target || p.location != sim::PartLocationKind::kGripper) continue;
     std::optional<ExecResult::InHand> best;
-    const Eigen::Vector3i& n = part.symmetry_orders;
-    for (int i = 0; i < std::max(1, n.x()); ++i) {
-      for (int j = 0; j < std::max(1, n.y()); ++j) {
-        for (int k = 0; k < std::max(1, n.z()); ++k) {
-          const Eigen::Matrix3d R_sym =
-              (Eigen::AngleAxisd(2 * M_PI * i / std::max(1, n.x()), Eigen::Vector3d::UnitX()) *
-               Eigen::AngleAxisd(2 * M_PI * j / std::max(1, n.y()), Eigen::Vector3d::UnitY()) *
-               Eigen::AngleAxisd(2 * M_PI * k / std::max(1, n.z()), Eigen::Vector3d::UnitZ()))
-                  .toRotationMatrix();
-          Eigen::Isometry3d S = Eigen::Isometry3d::Identity();
-          S.linear() = R_sym;
-          const Eigen::Isometry3d err = X_T_P.inverse() * p.X_tcp_part * S;
-          ExecResult::InHand h;
-          h.after = after;
-          h.shift_mm = 1e3 * err.translation().norm();
-          h.rot_deg = Eigen::AngleAxisd(err.linear()).angle() * 180.0 / M_PI;
-          if (!best || h.rot_deg + h.shift_mm < best->rot_deg + best->shift_mm) best = h;
-        }
-      }
+    for (const Eigen::Matrix3d& R_sym : model::SymmetryRotations(part)) {
+      Eigen::Isometry3d S = Eigen::Isometry3d::Identity();
+      S.linear() = R_sym;
+      const Eigen::Isometry3d err = X_T_P.inverse() * p.X_tcp_part * S;
+      ExecResult::InHand h;
+      h.after = after;
+      h.shift_mm = 1e3 * err.translation().norm();
+      h.rot_deg = Eigen::AngleAxisd(err.linear()).angle() * 180.0 / M_PI;
+      if (!best || h.rot_deg + h.shift_mm < best->rot_deg + best->shift_mm) best = h;
     }
     return best;
   }

@@ -1,6 +1,7 @@
 #include "services/common/model/part_library.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "Eigen/Eigenvalues"
@@ -168,6 +169,22 @@ const PartType* PartLibrary::Find(const std::string& name) const {
     if (p.name == name) return &p;
   }
   return nullptr;
+}
+
+std::vector<Eigen::Matrix3d> SymmetryRotations(const PartType& part) {
+  const Eigen::Vector3i n = part.symmetry_orders.cwiseMax(1);
+  std::vector<Eigen::Matrix3d> out;
+  for (int i = 0; i < n.x(); ++i) {
+    for (int j = 0; j < n.y(); ++j) {
+      for (int k = 0; k < n.z(); ++k) {
+        out.push_back((Eigen::AngleAxisd(2 * M_PI * i / n.x(), Eigen::Vector3d::UnitX()) *
+                       Eigen::AngleAxisd(2 * M_PI * j / n.y(), Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(2 * M_PI * k / n.z(), Eigen::Vector3d::UnitZ()))
+                          .toRotationMatrix());
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace cell::model

@@ -43,6 +43,10 @@ struct PartType {
   Eigen::Vector3i symmetry_orders = Eigen::Vector3i::Ones();
 };
 
+/// The rotations R_P of P that map the part onto itself by its symmetry_orders (about P's x,
+/// then y, then z), the identity first: a pose X_W_P and X_W_P * R are the same part.
+std::vector<Eigen::Matrix3d> SymmetryRotations(const PartType& part);
+
 class PartLibrary {
  public:
   /// Loads every <dir>/<name>/part.yaml. INVALID_ARGUMENT naming the file and key when

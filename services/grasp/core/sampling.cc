@@ -75,10 +75,12 @@ Eigen::Vector3d BoundingSize(const model::Shape& s) {
   return Eigen::Vector3d::Zero();
 }
 
-bool Touches(const MeshRaycaster& part, const std::vector<model::PlacedShape>& shapes) {
+// True when a shape, grown by `grow` on every side (negative: shrunk), meets the part.
+bool Touches(const MeshRaycaster& part, const std::vector<model::PlacedShape>& shapes,
+             double grow = -0.5 * kClearanceShrink) {
   for (const model::PlacedShape& s : shapes) {
     const Eigen::Vector3d size =
-        (BoundingSize(s.shape) - Eigen::Vector3d::Constant(kClearanceShrink)).cwiseMax(0.0);
+        (BoundingSize(s.shape) + Eigen::Vector3d::Constant(2.0 * grow)).cwiseMax(0.0);
     if (part.Intersects(s.X_parent_shape, size)) return true;
   }
   return false;
@@ -135,11 +137,7 @@ bool GripperClearOfPart(const MeshRaycaster& part, const Gripper& g, const Eigen
 
 bool PalmClearOfPart(const MeshRaycaster& part, const Gripper& g, const Eigen::Isometry3d& X_P_T,
                      double margin) {
-  for (const model::PlacedShape& s : g.palm) {
-    const Eigen::Vector3d size = BoundingSize(s.shape) + Eigen::Vector3d::Constant(2.0 * margin);
-    if (part.Intersects(X_P_T * s.X_parent_shape, size)) return false;
-  }
-  return true;
+  return !Touches(part, PlaceGripper(g, X_P_T, g.width_max).palm, margin);
 }
 
 std::vector<ModelGrasp> SampleModelGrasps(const MeshRaycaster& part, const Gripper& g,

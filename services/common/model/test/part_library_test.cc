@@ -174,5 +174,23 @@ TEST(PartLibraryTest, MalformedPartFilesNameTheFileAndKey) {
   fs::remove_all(empty);
 }
 
+// Orders {2, 1, 3}: 2 x 3 rotations, the identity first, each mapping an axis of order 1
+// (here y after the x half-turn) onto itself or its symmetric twin; all distinct.
+TEST(PartLibraryTest, SymmetryRotationsFollowTheOrders) {
+  PartType p;
+  EXPECT_EQ(SymmetryRotations(p).size(), 1u) << "no symmetry: the identity only";
+  p.symmetry_orders = Eigen::Vector3i(2, 1, 3);
+  const std::vector<Eigen::Matrix3d> R = SymmetryRotations(p);
+  ASSERT_EQ(R.size(), 6u);
+  EXPECT_TRUE(R[0].isApprox(Eigen::Matrix3d::Identity()));
+  for (size_t a = 0; a < R.size(); ++a) {
+    EXPECT_NEAR(R[a].determinant(), 1.0, 1e-12);
+    for (size_t b = a + 1; b < R.size(); ++b) EXPECT_FALSE(R[a].isApprox(R[b], 1e-9));
+  }
+  EXPECT_TRUE(
+      R[1].isApprox(Eigen::AngleAxisd(2 * M_PI / 3, Eigen::Vector3d::UnitZ()).toRotationMatrix()));
+  EXPECT_TRUE(R[3].isApprox(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix()));
+}
+
 }  // namespace
 }  // namespace cell::model
